@@ -1,0 +1,29 @@
+cmake_minimum_required(VERSION 3.25)
+project(vgrade VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Process planning for site-specific control in additive manufacturing")
+
+option(VGRADE_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(VGRADE_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
+option(VGRADE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(VgradeOptions)
+include(VgradeDependencies)
+
+add_subdirectory(core)
+add_subdirectory(fields)
+add_subdirectory(engine)
+add_subdirectory(io)
+add_subdirectory(tools)
+
+if(VGRADE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VGRADE_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,9 @@
+# Google Benchmark micro-benchmarks and end-to-end benches over ../shared/models.
+file(GLOB VGRADE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${VGRADE_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE vgrade::io vgrade::engine vgrade::fields vgrade::core
+                        benchmark::benchmark)
+  vgrade_target_options(${name})
+endforeach()

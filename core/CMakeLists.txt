@@ -1,0 +1,5 @@
+add_library(vgrade_core parallel.cpp)
+add_library(vgrade::core ALIAS vgrade_core)
+target_include_directories(vgrade_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vgrade_core PUBLIC TBB::tbb Threads::Threads)
+vgrade_target_options(vgrade_core)

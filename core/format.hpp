@@ -1,0 +1,27 @@
+#pragma once
+/// \file format.hpp
+/// Locale-independent number formatting for output files (std::to_chars, fixed precision).
+
+#include <charconv>
+#include <cmath>
+#include <string>
+
+namespace vgrade {
+
+/// Appends `value` with exactly `decimals` digits after the point. Negative zero prints as 0.
+inline void append_fixed(std::string& out, double value, int decimals) {
+  char buf[64];
+  const double scale = std::pow(10.0, decimals);
+  double rounded = std::nearbyint(value * scale) / scale;
+  if (rounded == 0.0) rounded = 0.0;  // drop the sign of -0.0
+  auto res = std::to_chars(buf, buf + sizeof buf, rounded, std::chars_format::fixed, decimals);
+  out.append(buf, res.ptr);
+}
+
+inline std::string format_fixed(double value, int decimals) {
+  std::string s;
+  append_fixed(s, value, decimals);
+  return s;
+}
+
+}  // namespace vgrade

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds (release preset) and runs every test through CTest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+./scripts/setup.sh
+jobs=$(nproc)
+cmake --preset release
+cmake --build --preset release -j "$jobs"
+ctest --preset release -j "$jobs"

@@ -1,0 +1,37 @@
+# One Catch2 executable per area (tests/<area>/test_*.cpp), discovered into CTest.
+set(VGRADE_MODELS_DIR "" CACHE PATH "Folder with the shared test meshes (benchy_80k.stl, ...)")
+if(NOT VGRADE_MODELS_DIR)
+  foreach(candidate "${PROJECT_SOURCE_DIR}/../shared/models" "/work/shared/models")
+    if(EXISTS "${candidate}/benchy_80k.stl")
+      get_filename_component(VGRADE_MODELS_DIR "${candidate}" ABSOLUTE)
+      break()
+    endif()
+  endforeach()
+endif()
+if(NOT VGRADE_MODELS_DIR)
+  message(WARNING "shared test meshes not found; tests on real meshes will fail. "
+                  "Set -DVGRADE_MODELS_DIR=/path/to/shared/models")
+endif()
+
+add_library(vgrade_test_main STATIC test_main.cpp test_support.cpp)
+target_link_libraries(vgrade_test_main PUBLIC Catch2::Catch2 vgrade::io vgrade::engine
+                      vgrade::fields vgrade::core)
+target_compile_definitions(vgrade_test_main PUBLIC
+    VGRADE_MODELS_DIR="${VGRADE_MODELS_DIR}"
+    VGRADE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    VGRADE_BINARY="$<TARGET_FILE:vgrade>")
+vgrade_target_options(vgrade_test_main)
+
+foreach(area core engine fields io tools)
+  file(GLOB area_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
+  if(area_sources)
+    add_executable(vgrade_tests_${area} ${area_sources})
+    target_link_libraries(vgrade_tests_${area} PRIVATE vgrade_test_main
+                          nlohmann_json::nlohmann_json PkgConfig::POLYCLIPPING OpenVDB::openvdb
+                          OpenEXR::OpenEXR)
+    vgrade_target_options(vgrade_tests_${area})
+    add_dependencies(vgrade_tests_${area} vgrade)
+    catch_discover_tests(vgrade_tests_${area} TEST_PREFIX "${area}: "
+                         PROPERTIES TIMEOUT 600)
+  endif()
+endforeach()

@@ -1,0 +1,130 @@
+#include "test_support.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace vgrade::test {
+
+std::filesystem::path model_path(const std::string& name) {
+  return std::filesystem::path(VGRADE_MODELS_DIR) / name;
+}
+
+std::filesystem::path source_path(const std::string& relative) {
+  return std::filesystem::path(VGRADE_SOURCE_DIR) / relative;
+}
+
+std::filesystem::path scratch_dir(const std::string& tag) {
+  static std::atomic<int> counter{0};
+  auto dir = std::filesystem::temp_directory_path() /
+             ("vgrade-test-" + tag + "-" + std::to_string(::getpid()) + "-" +
+              std::to_string(counter++));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+CommandResult run_vgrade(const std::string& args) {
+  const std::string cmd = std::string("'") + VGRADE_BINARY + "' " + args + " 2>&1";
+  CommandResult result;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("popen failed: " + cmd);
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) result.output.append(buf, n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+TriangleMesh make_box(Vec3 lo, Vec3 hi) {
+  TriangleMesh m;
+  for (int i = 0; i < 8; ++i)
+    m.vertices.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
+  // Outward-facing, counter-clockwise seen from outside.
+  m.faces = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+             {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  return m;
+}
+
+TriangleMesh make_cylinder(double r, double h, int segments, Vec3 base) {
+  TriangleMesh m;
+  for (int k = 0; k < 2; ++k)
+    for (int i = 0; i < segments; ++i) {
+      const double a = 2.0 * M_PI * i / segments;
+      m.vertices.push_back({base.x + r * std::cos(a), base.y + r * std::sin(a), base.z + k * h});
+    }
+  const auto bottom_c = static_cast<std::uint32_t>(m.vertices.size());
+  m.vertices.push_back({base.x, base.y, base.z});
+  m.vertices.push_back({base.x, base.y, base.z + h});
+  const auto top_c = bottom_c + 1;
+  const auto n = static_cast<std::uint32_t>(segments);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint32_t j = (i + 1) % n;
+    m.faces.push_back({i, j, n + j});
+    m.faces.push_back({i, n + j, n + i});
+    m.faces.push_back({bottom_c, j, i});
+    m.faces.push_back({top_c, n + i, n + j});
+  }
+  return m;
+}
+
+TriangleMesh make_sphere(double r, int rings, int segments, Vec3 c) {
+  TriangleMesh m;
+  m.vertices.push_back({c.x, c.y, c.z - r});  // south pole
+  for (int i = 1; i < rings; ++i) {
+    const double phi = -M_PI / 2 + M_PI * i / rings;
+    for (int j = 0; j < segments; ++j) {
+      const double th = 2.0 * M_PI * j / segments;
+      m.vertices.push_back({c.x + r * std::cos(phi) * std::cos(th),
+                            c.y + r * std::cos(phi) * std::sin(th), c.z + r * std::sin(phi)});
+    }
+  }
+  m.vertices.push_back({c.x, c.y, c.z + r});  // north pole
+  const auto s = static_cast<std::uint32_t>(segments);
+  const auto north = static_cast<std::uint32_t>(m.vertices.size() - 1);
+  auto ring = [&](int i, std::uint32_t j) { return 1 + static_cast<std::uint32_t>(i) * s + j % s; };
+  for (std::uint32_t j = 0; j < s; ++j) m.faces.push_back({0, ring(0, j + 1), ring(0, j)});
+  for (int i = 0; i + 1 < rings - 1; ++i)
+    for (std::uint32_t j = 0; j < s; ++j) {
+      m.faces.push_back({ring(i, j), ring(i, j + 1), ring(i + 1, j + 1)});
+      m.faces.push_back({ring(i, j), ring(i + 1, j + 1), ring(i + 1, j)});
+    }
+  for (std::uint32_t j = 0; j < s; ++j)
+    m.faces.push_back({north, ring(rings - 2, j), ring(rings - 2, j + 1)});
+  return m;
+}
+
+TriangleMesh make_torus(double R, double r, int nu, int nv, Vec3 c) {
+  TriangleMesh m;
+  for (int i = 0; i < nu; ++i) {
+    const double u = 2.0 * M_PI * i / nu;
+    for (int j = 0; j < nv; ++j) {
+      const double v = 2.0 * M_PI * j / nv;
+      m.vertices.push_back({c.x + (R + r * std::cos(v)) * std::cos(u),
+                            c.y + (R + r * std::cos(v)) * std::sin(u), c.z + r * std::sin(v)});
+    }
+  }
+  auto idx = [&](int i, int j) {
+    return static_cast<std::uint32_t>(((i % nu) * nv) + (j % nv));
+  };
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      m.faces.push_back({idx(i, j), idx(i + 1, j), idx(i + 1, j + 1)});
+      m.faces.push_back({idx(i, j), idx(i + 1, j + 1), idx(i, j + 1)});
+    }
+  return m;
+}
+
+double mesh_volume(const TriangleMesh& mesh) {
+  double v6 = 0.0;
+  for (const auto& f : mesh.faces)
+    v6 += dot(mesh.vertices[f[0]], cross(mesh.vertices[f[1]], mesh.vertices[f[2]]));
+  return v6 / 6.0;
+}
+
+}  // namespace vgrade::test

@@ -1,0 +1,38 @@
+#pragma once
+// Shared helpers for the test suite: paths to data, procedural meshes with known answers,
+// scratch folders and running the vgrade binary.
+
+#include <filesystem>
+#include <string>
+
+#include "core/mesh.hpp"
+
+namespace vgrade::test {
+
+/// ../shared/models (configured by CMake); `name` appended.
+std::filesystem::path model_path(const std::string& name);
+/// The source tree root.
+std::filesystem::path source_path(const std::string& relative);
+/// A fresh empty folder under the system temp dir, unique per call.
+std::filesystem::path scratch_dir(const std::string& tag);
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  ///< stdout and stderr together
+};
+/// Runs the built vgrade executable with `args` (a shell-quoted string).
+CommandResult run_vgrade(const std::string& args);
+
+/// Axis-aligned box [min, max], outward-facing, 12 triangles.
+TriangleMesh make_box(Vec3 min, Vec3 max);
+/// Closed cylinder along +Z, `segments` around; volume → π r² h as segments grow.
+TriangleMesh make_cylinder(double radius, double height, int segments, Vec3 base = {});
+/// UV sphere with `rings` latitude bands and `segments` longitude bands.
+TriangleMesh make_sphere(double radius, int rings, int segments, Vec3 center = {});
+/// Torus around +Z with major radius R and minor radius r.
+TriangleMesh make_torus(double major_radius, double minor_radius, int major_segments,
+                        int minor_segments, Vec3 center = {});
+/// Exact volume of the polyhedral mesh (divergence theorem), mm³.
+double mesh_volume(const TriangleMesh& mesh);
+
+}  // namespace vgrade::test

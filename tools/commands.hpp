@@ -1,0 +1,23 @@
+#pragma once
+// Sub-command registration for the vgrade executable. Each command lives in its own
+// cmd_<name>.cpp and adds itself to the CLI11 app; its callback sets `exit_code`.
+// Errors are thrown (vgrade::InputError → exit 2, anything else → 3) and reported by main.
+
+#include <CLI/CLI.hpp>
+
+#include "core/progress.hpp"
+
+namespace vgrade::cli {
+
+struct Context {
+  int exit_code = 0;
+};
+
+
+/// A progress display on stderr: active when stderr is a terminal or `force` is set.
+ProgressFn terminal_progress(bool force = false);
+
+/// Prints a warning line to stderr ("vgrade: warning: ...").
+void warn(const std::string& message);
+
+}  // namespace vgrade::cli

@@ -1,0 +1,43 @@
+// vgrade: process planning for site-specific control in additive manufacturing.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include "core/error.hpp"
+#include "tools/commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "vgrade: slices a build mesh into toolpaths, turns child and settings meshes into\n"
+      "signed-distance and parameter fields, grades every toolpath segment from them and\n"
+      "writes machine code (DED melt-pool set-points, laser power or FDM extrusion).",
+      "vgrade"};
+  app.set_version_flag("--version", std::string("vgrade ") + VGRADE_VERSION);
+  app.require_subcommand(1);
+  app.fallthrough(false);
+
+  vgrade::cli::Context ctx;
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  } catch (const vgrade::InputError& e) {
+    std::cerr << "vgrade: error: " << e.what() << "\n";
+    return 2;
+  } catch (const vgrade::InternalError& e) {
+    std::cerr << "vgrade: internal error (please report): " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "vgrade: error: " << e.what() << "\n";
+    return 3;
+  }
+  return ctx.exit_code;
+}

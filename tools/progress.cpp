@@ -1,0 +1,47 @@
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <mutex>
+#include <string>
+
+#include "tools/commands.hpp"
+
+namespace vgrade::cli {
+
+ProgressFn terminal_progress(bool force) {
+  if (!force && !::isatty(STDERR_FILENO)) return {};
+  struct State {
+    std::mutex mutex;
+    std::string stage;
+    int percent = -1;
+    std::chrono::steady_clock::time_point last{};
+  };
+  auto state = std::make_shared<State>();
+  return [state](std::string_view stage, double fraction) {
+    const int percent = static_cast<int>(fraction * 100.0 + 0.5);
+    std::lock_guard<std::mutex> lock(state->mutex);
+    const auto now = std::chrono::steady_clock::now();
+    const bool changed_stage = stage != state->stage;
+    if (!changed_stage && percent == state->percent) return true;
+    if (!changed_stage && percent < 100 && now - state->last < std::chrono::milliseconds(100))
+      return true;
+    if (changed_stage && !state->stage.empty()) std::fputc('\n', stderr);
+    state->stage = std::string(stage);
+    state->percent = percent;
+    state->last = now;
+    std::fprintf(stderr, "\r%-24s %3d%%", state->stage.c_str(), percent);
+    if (percent >= 100) {
+      std::fputc('\n', stderr);
+      state->stage.clear();
+    }
+    std::fflush(stderr);
+    return true;
+  };
+}
+
+void warn(const std::string& message) {
+  std::fprintf(stderr, "vgrade: warning: %s\n", message.c_str());
+}
+
+}  // namespace vgrade::cli
