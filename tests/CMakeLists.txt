@@ -14,6 +14,7 @@ if(NOT VGRADE_MODELS_DIR)
 endif()
 
 add_library(vgrade_test_main STATIC test_main.cpp test_support.cpp)
+target_include_directories(vgrade_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vgrade_test_main PUBLIC Catch2::Catch2 vgrade::io vgrade::engine
                       vgrade::fields vgrade::core)
 target_compile_definitions(vgrade_test_main PUBLIC

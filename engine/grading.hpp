@@ -1,0 +1,86 @@
+#pragma once
+/// \file grading.hpp
+/// The grading engine: samples parameter fields along every toolpath segment, splits segments
+/// where a channel's value changes and assigns each piece its value. Path geometry is never
+/// moved; only points are inserted on existing segments.
+///
+/// Per path and per graded channel the value is sampled along the arc length at `sample_step_mm`
+/// (at most half a voxel of the finest grid), jumps are located by bisection to
+/// `locate_tolerance_mm` (a region's zero crossing of the interpolated SDF), and the samples are
+/// fitted greedily by constant pieces whose value stays within the channel's tolerance of every
+/// sample. Then set-point changes move `lead_mm` earlier along the path, pieces shorter than
+/// `min_segment_mm` merge into the neighbour with the nearer value, and the breakpoints of all
+/// channels become new points on the path.
+///
+/// Fields are sampled at the middle of each layer's bead (z_top − height/2) in machine
+/// coordinates (Toolpaths::to_machine).
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/geometry.hpp"
+#include "core/progress.hpp"
+#include "engine/toolpath.hpp"
+
+namespace vgrade {
+
+/// Evaluates channel values at points. One instance per task; need not be thread-safe.
+class ChannelSampler {
+ public:
+  virtual ~ChannelSampler() = default;
+  /// Writes the value of graded channel `channel` (index into GradeOptions::channels) at each
+  /// machine-frame point (mm) of layer `layer` into `out` (same size as `points`).
+  virtual void sample(std::size_t channel, std::span<const Vec3> points, int layer,
+                      std::span<double> out) = 0;
+};
+
+/// Makes a fresh sampler for a task.
+using ChannelSamplerFactory = std::function<std::unique_ptr<ChannelSampler>()>;
+
+/// A channel the grader writes.
+struct GradedChannel {
+  std::size_t schema_index = 0;  ///< index into Toolpaths::channels
+  double tolerance = 0.01;       ///< max |piece value − sampled field value|
+  double lead_mm = 0.0;          ///< move each change this far earlier along the path
+};
+
+struct GradeOptions {
+  std::vector<GradedChannel> channels;
+  double sample_step_mm = 0.1;       ///< sampling step along a segment
+  double locate_tolerance_mm = 1e-3; ///< precision of a located jump
+  double min_segment_mm = 0.0;       ///< shortest constant piece (controller resolution)
+  bool grade_travel = false;         ///< travel paths are never graded unless set
+};
+
+/// Per graded channel figures.
+struct ChannelGradeStats {
+  double min_value = 0.0;
+  double max_value = 0.0;
+  std::size_t pieces = 0;          ///< constant pieces emitted
+  std::size_t uniform_pieces = 0;  ///< pieces uniform subdivision would need for the same
+                                   ///< tolerance (step = the shortest piece this channel needed
+                                   ///< where the field is continuous)
+  std::size_t merged_short = 0;    ///< pieces merged because shorter than min_segment_mm
+  double max_deviation = 0.0;      ///< max |emitted − sampled| over all samples
+  double modulated_length_mm = 0.0;///< path length whose value differs from nominal
+};
+
+struct GradeReport {
+  std::size_t segments_in = 0;
+  std::size_t segments_out = 0;
+  std::size_t samples = 0;
+  std::vector<ChannelGradeStats> channels;  ///< parallel to GradeOptions::channels
+};
+
+/// Grades `paths` (deposition paths only) and returns the graded copy. Output is identical at
+/// any thread count. `report` may be null. Returns early with the input unchanged where the
+/// progress hook cancels.
+Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
+                          const ChannelSamplerFactory& make_sampler, GradeReport* report = nullptr,
+                          const ProgressFn& progress = {});
+
+}  // namespace vgrade

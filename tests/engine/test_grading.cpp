@@ -1,0 +1,167 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "core/parallel.hpp"
+#include "engine/grading.hpp"
+
+using namespace vgrade;
+
+namespace {
+
+/// Channel 0: `inside` within a sphere (centre, radius), `outside` elsewhere.
+/// Channel 1: a linear ramp along x (value = x * slope).
+class AnalyticSampler : public ChannelSampler {
+ public:
+  Vec3 centre{50, 0, 0.5};
+  double radius = 10.0;
+  double inside = 1.5, outside = 1.0;
+  double slope = 0.1;
+  std::vector<int> kinds{0, 1};  ///< per graded channel: 0 sphere region, 1 ramp
+  void sample(std::size_t channel, std::span<const Vec3> pts, int,
+              std::span<double> out) override {
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      if (kinds[channel] == 0)
+        out[i] = length(pts[i] - centre) < radius ? inside : outside;
+      else
+        out[i] = pts[i].x * slope;
+    }
+  }
+};
+
+Toolpaths line_paths(int layers, int channels) {
+  Toolpaths tp;
+  tp.channels.add("esp", 1.0);
+  if (channels > 1) tp.channels.add("power_w", 0.0);
+  for (int l = 0; l < layers; ++l) {
+    LayerToolpaths layer;
+    layer.index = l;
+    layer.height_mm = 1.0;
+    layer.z_mm = 1.0 + l;
+    layer.channel_count = tp.channels.size();
+    std::vector<float> nominal(tp.channels.nominal.begin(), tp.channels.nominal.end());
+    const std::vector<Vec2> line{{0, 0}, {30, 0}, {100, 0}};
+    layer.add_path(PathKind::Skeleton, false, line, 6.0f, 10.0f, nominal);
+    layer.add_path(PathKind::Travel, false, std::vector<Vec2>{{100, 0}, {0, 5}}, 0.0f, 100.0f,
+                   nominal);
+    const std::vector<Vec2> square{{40, -5}, {60, -5}, {60, 5}, {40, 5}};
+    layer.add_path(PathKind::OuterPerimeter, true, square, 6.0f, 10.0f, nominal);
+    tp.layers.push_back(std::move(layer));
+  }
+  return tp;
+}
+
+ChannelSamplerFactory factory(std::vector<int> kinds = {0, 1}) {
+  return [kinds] {
+    auto s = std::make_unique<AnalyticSampler>();
+    s->kinds = kinds;
+    return std::unique_ptr<ChannelSampler>(std::move(s));
+  };
+}
+
+}  // namespace
+
+TEST_CASE("a region splits a segment at its boundary", "[engine][grading]") {
+  const Toolpaths tp = line_paths(1, 1);
+  GradeOptions opt;
+  opt.channels = {{0, 0.01, 0.0}};
+  opt.sample_step_mm = 0.5;
+  GradeReport report;
+  const Toolpaths graded = grade_toolpaths(tp, opt, factory(), &report);
+  const LayerToolpaths& l = graded.layers[0];
+  REQUIRE(l.paths.size() == 3);
+  const Path& line = l.paths[0];
+  // The sphere of radius 10 at (50, 0, 0.5) cut at z = 0.5: x in [40, 60].
+  std::vector<double> xs;
+  for (std::uint32_t k = 0; k < line.count; ++k) xs.push_back(l.points[line.first + k].x);
+  REQUIRE(xs.size() == 5);  // 0, 30, 40, 60, 100
+  CHECK(xs[2] == Approx(40.0).margin(2e-3));
+  CHECK(xs[3] == Approx(60.0).margin(2e-3));
+  CHECK(l.channel(line.first + 0, 0) == 1.0f);
+  CHECK(l.channel(line.first + 1, 0) == 1.0f);
+  CHECK(l.channel(line.first + 2, 0) == 1.5f);
+  CHECK(l.channel(line.first + 3, 0) == 1.0f);
+  // The travel path is untouched.
+  CHECK(l.paths[1].count == 2);
+  CHECK(report.channels[0].min_value == 1.0);
+  CHECK(report.channels[0].max_value == 1.5);
+  CHECK(report.channels[0].modulated_length_mm > 20.0);
+  // Geometry is unchanged: the total deposition length is the same.
+  CHECK(graded.deposition_length_mm() == Approx(tp.deposition_length_mm()).epsilon(1e-12));
+}
+
+TEST_CASE("lead moves set-point changes earlier along the path", "[engine][grading]") {
+  const Toolpaths tp = line_paths(1, 1);
+  GradeOptions opt;
+  opt.channels = {{0, 0.01, 2.0}};
+  const Toolpaths graded = grade_toolpaths(tp, opt, factory());
+  const LayerToolpaths& l = graded.layers[0];
+  const Path& line = l.paths[0];
+  REQUIRE(line.count == 5);
+  CHECK(l.points[line.first + 2].x == Approx(38.0).margin(2e-3));
+  CHECK(l.points[line.first + 3].x == Approx(58.0).margin(2e-3));
+}
+
+TEST_CASE("pieces shorter than min_segment_mm merge instead of chattering",
+          "[engine][grading]") {
+  Toolpaths tp = line_paths(1, 1);
+  GradeOptions opt;
+  opt.channels = {{0, 0.01, 0.0}};
+  opt.min_segment_mm = 25.0;  // longer than the 20 mm region
+  GradeReport report;
+  const Toolpaths graded = grade_toolpaths(tp, opt, factory(), &report);
+  const LayerToolpaths& l = graded.layers[0];
+  CHECK(l.paths[0].count == 3);  // no split: 0, 30, 100
+  CHECK(report.channels[0].merged_short >= 1);
+  for (std::uint32_t k = 0; k + 1 < l.paths[0].count; ++k)
+    CHECK(l.channel(l.paths[0].first + k, 0) == 1.0f);
+}
+
+TEST_CASE("continuous fields stay within tolerance with fewer pieces than uniform",
+          "[engine][grading]") {
+  const Toolpaths tp = line_paths(3, 2);
+  GradeOptions opt;
+  opt.channels = {{1, 0.05, 0.0}};
+  opt.sample_step_mm = 0.25;
+  GradeReport report;
+  const Toolpaths graded = grade_toolpaths(tp, opt, factory({1}), &report);
+  AnalyticSampler truth;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (const LayerToolpaths& l : graded.layers)
+    for (const Path& p : l.paths) {
+      if (p.kind == PathKind::Travel) continue;
+      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
+        const Vec2 a = l.points[p.first + k], b = l.points[p.first + k + 1];
+        for (int i = 0; i < 20; ++i) {
+          const Vec2 q = a + (b - a) * u(rng);
+          const Vec3 pt{q.x, q.y, 0};
+          double v = 0;
+          truth.sample(1, std::span<const Vec3>(&pt, 1), 0, std::span<double>(&v, 1));
+          CHECK(std::fabs(l.channel(p.first + k, 1) - v) <= 0.05 + 1e-5);
+        }
+      }
+    }
+  CHECK(report.channels[0].max_deviation <= 0.05 + 1e-12);
+  CHECK(report.channels[0].pieces > 0);
+  CHECK(report.channels[0].pieces <= report.channels[0].uniform_pieces);
+}
+
+TEST_CASE("grading is identical serially and in parallel", "[engine][grading]") {
+  const Toolpaths tp = line_paths(64, 2);
+  GradeOptions opt;
+  opt.channels = {{0, 0.01, 0.5}, {1, 0.05, 0.0}};
+  opt.min_segment_mm = 0.5;
+  Toolpaths one, many;
+  {
+    ThreadLimit limit(1);
+    one = grade_toolpaths(tp, opt, factory());
+  }
+  many = grade_toolpaths(tp, opt, factory());
+  REQUIRE(one.layers.size() == many.layers.size());
+  for (std::size_t i = 0; i < one.layers.size(); ++i) {
+    CHECK(one.layers[i].points == many.layers[i].points);
+    CHECK(one.layers[i].channel_values == many.layers[i].channel_values);
+  }
+}
