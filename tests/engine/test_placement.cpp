@@ -1,0 +1,46 @@
+#include <catch2/catch.hpp>
+
+#include "core/transform.hpp"
+#include "engine/placement.hpp"
+#include "test_support.hpp"
+
+using namespace vgrade;
+
+TEST_CASE("largest flat face of a thin plate is one of its big faces", "[engine][placement]") {
+  const TriangleMesh plate = test::make_box({0, 0, 0}, {40, 30, 1});
+  const FlatFace f = largest_flat_face(plate);
+  CHECK(f.area_mm2 == Approx(1200.0));
+  CHECK(std::fabs(f.normal.z) == Approx(1.0));
+  CHECK(f.centroid.x == Approx(20.0));
+  CHECK(f.centroid.y == Approx(15.0));
+}
+
+TEST_CASE("raycast and closest point find the wall's face", "[engine][placement]") {
+  const TriangleMesh wall = test::make_box({0, 0, 0}, {175, 12, 150});
+  const auto hit = raycast(wall, {80, -50, 70}, {0, 1, 0});
+  REQUIRE(hit);
+  CHECK(hit->point.y == Approx(0.0).margin(1e-9));
+  CHECK(hit->normal.y == Approx(-1.0));
+  CHECK(hit->distance == Approx(50.0));
+  CHECK_FALSE(raycast(wall, {80, -50, 70}, {0, -1, 0}));
+  const auto near = closest_point(wall, {80, -3, 70});
+  REQUIRE(near);
+  CHECK(near->distance == Approx(3.0));
+  CHECK(near->normal.y == Approx(-1.0));
+}
+
+TEST_CASE("a child placed on a face lies flat against it, sunk by the embed depth",
+          "[engine][placement]") {
+  const TriangleMesh wall = test::make_box({0, 0, 0}, {175, 12, 150});
+  const TriangleMesh leaf = test::make_box({0, 0, 0}, {40, 30, 2});
+  const auto hit = raycast(wall, {80, -50, 70}, {0, 1, 0});
+  REQUIRE(hit);
+  const Affine3 xf = place_on_surface(leaf, *hit, 1.5);
+  const BBox3 box = transformed(leaf, xf).bbox();
+  // Thickness (2 mm) now along y: from -0.5 (outside) to 1.5 (inside the wall).
+  CHECK(box.min.y == Approx(-0.5).margin(1e-9));
+  CHECK(box.max.y == Approx(1.5).margin(1e-9));
+  CHECK((box.min.x + box.max.x) / 2 == Approx(80.0));
+  CHECK((box.min.z + box.max.z) / 2 == Approx(70.0));
+  CHECK(box.size().x * box.size().z == Approx(1200.0));
+}
