@@ -1,0 +1,211 @@
+#include "io/exr_io.hpp"
+
+#include <ImfChannelList.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfFloatAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+#include <ImfVecAttribute.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <set>
+#include <system_error>
+
+#include "core/error.hpp"
+
+namespace vgrade::io {
+
+namespace {
+
+// Stores the caller's channel order (EXR sorts channels by name).
+constexpr const char* kChannelOrderAttribute = "vgradeChannelOrder";
+
+bool is_reserved_attribute(const std::string& name) {
+  static const std::set<std::string> reserved = {
+      "channels",    "compression",        "dataWindow",        "displayWindow",
+      "lineOrder",   "pixelAspectRatio",   "screenWindowCenter", "screenWindowWidth",
+      "tiles",       "type",               "name",              "version",
+      "chunkCount",  kChannelOrderAttribute};
+  return reserved.count(name) > 0;
+}
+
+std::filesystem::path temp_name_for(const std::filesystem::path& target) {
+  static std::atomic<unsigned> counter{0};
+  std::filesystem::path tmp = target;
+  tmp += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  return tmp;
+}
+
+std::string join_names(const std::vector<ExrChannel>& channels) {
+  std::string s;
+  for (const ExrChannel& c : channels) {
+    if (!s.empty()) s += '\n';
+    s += c.name;
+  }
+  return s;
+}
+
+std::vector<std::string> split_lines(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= s.size()) {
+    const std::size_t end = s.find('\n', start);
+    out.push_back(s.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+const ExrChannel* ExrImage::find(const std::string& name) const {
+  for (const ExrChannel& c : channels)
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+void write_exr(const std::filesystem::path& path, int width, int height,
+               const std::vector<ExrChannel>& channels, const ExrAttributes& attributes) {
+  const std::string source = path.string();
+  if (width <= 0 || height <= 0)
+    throw InputError(source, "", "EXR size must be positive, got " + std::to_string(width) +
+                                     "x" + std::to_string(height));
+  if (channels.empty()) throw InputError(source, "", "an EXR needs at least one channel");
+  const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  std::set<std::string> seen;
+  for (const ExrChannel& c : channels) {
+    if (c.name.empty() || c.name.find('\n') != std::string::npos)
+      throw InputError(source, "", "EXR channel names must be non-empty single-line text");
+    if (!seen.insert(c.name).second)
+      throw InputError(source, c.name, "channel name appears twice");
+    if (c.values.size() != pixels)
+      throw InputError(source, c.name,
+                       "channel has " + std::to_string(c.values.size()) + " values, expected " +
+                           std::to_string(pixels) + " (" + std::to_string(width) + "x" +
+                           std::to_string(height) + ")");
+  }
+  for (const auto& [name, value] : attributes) {
+    (void)value;
+    if (name.empty() || is_reserved_attribute(name))
+      throw InputError(source, name, "attribute name is empty or reserved by EXR");
+  }
+
+  Imf::Header header(width, height);
+  header.compression() = Imf::ZIP_COMPRESSION;
+  header.lineOrder() = Imf::INCREASING_Y;
+  for (const ExrChannel& c : channels) header.channels().insert(c.name, Imf::Channel(Imf::FLOAT));
+  for (const auto& [name, value] : attributes) {
+    if (const int* i = std::get_if<int>(&value)) {
+      header.insert(name, Imf::IntAttribute(*i));
+    } else if (const double* d = std::get_if<double>(&value)) {
+      header.insert(name, Imf::DoubleAttribute(*d));
+    } else if (const std::string* s = std::get_if<std::string>(&value)) {
+      header.insert(name, Imf::StringAttribute(*s));
+    } else {
+      const Vec3& v = std::get<Vec3>(value);
+      header.insert(name, Imf::V3dAttribute(Imath::V3d(v.x, v.y, v.z)));
+    }
+  }
+  header.insert(kChannelOrderAttribute, Imf::StringAttribute(join_names(channels)));
+
+  Imf::FrameBuffer frame;
+  for (const ExrChannel& c : channels)
+    frame.insert(c.name, Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(
+                                                    c.values.data())),
+                                    sizeof(float), sizeof(float) * static_cast<std::size_t>(width)));
+
+  const std::filesystem::path temp = temp_name_for(path);
+  std::error_code ec;
+  try {
+    Imf::OutputFile file(temp.c_str(), header);
+    file.setFrameBuffer(frame);
+    file.writePixels(height);
+  } catch (const std::exception& e) {
+    std::filesystem::remove(temp, ec);
+    const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+    if (!std::filesystem::is_directory(folder))
+      throw InputError(source, "", "cannot write here: folder " + folder.string() + " does not exist");
+    throw InputError(source, "", std::string("cannot write EXR: ") + e.what());
+  }
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(temp, ignored);
+    throw InputError(source, "", "cannot rename into place: " + ec.message());
+  }
+}
+
+ExrImage read_exr(const std::filesystem::path& path) {
+  const std::string source = path.string();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(source, "", "file not found");
+  ExrImage image;
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imf::Header& header = file.header();
+    const Imath::Box2i window = header.dataWindow();
+    image.width = window.max.x - window.min.x + 1;
+    image.height = window.max.y - window.min.y + 1;
+    if (image.width <= 0 || image.height <= 0)
+      throw InputError(source, "", "EXR has an empty data window");
+    const std::size_t pixels =
+        static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
+
+    std::vector<std::string> names;
+    for (auto it = header.channels().begin(); it != header.channels().end(); ++it)
+      names.emplace_back(it.name());
+    if (const auto* order = header.findTypedAttribute<Imf::StringAttribute>(kChannelOrderAttribute)) {
+      std::vector<std::string> wanted = split_lines(order->value());
+      std::vector<std::string> sorted_wanted = wanted;
+      std::sort(sorted_wanted.begin(), sorted_wanted.end());
+      if (sorted_wanted == names) names = std::move(wanted);  // else: file was edited; keep EXR order
+    }
+
+    image.channels.resize(names.size());
+    Imf::FrameBuffer frame;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      image.channels[i].name = names[i];
+      image.channels[i].values.assign(pixels, 0.0f);
+      frame.insert(names[i], Imf::Slice::Make(Imf::FLOAT, image.channels[i].values.data(), window,
+                                              sizeof(float),
+                                              sizeof(float) * static_cast<std::size_t>(image.width)));
+    }
+    file.setFrameBuffer(frame);
+    file.readPixels(window.min.y, window.max.y);
+
+    for (auto it = header.begin(); it != header.end(); ++it) {
+      const std::string name = it.name();
+      if (is_reserved_attribute(name)) continue;
+      const Imf::Attribute& a = it.attribute();
+      if (const auto* i = dynamic_cast<const Imf::IntAttribute*>(&a)) {
+        image.attributes[name] = i->value();
+      } else if (const auto* d = dynamic_cast<const Imf::DoubleAttribute*>(&a)) {
+        image.attributes[name] = d->value();
+      } else if (const auto* f = dynamic_cast<const Imf::FloatAttribute*>(&a)) {
+        image.attributes[name] = static_cast<double>(f->value());
+      } else if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&a)) {
+        image.attributes[name] = s->value();
+      } else if (const auto* v = dynamic_cast<const Imf::V3dAttribute*>(&a)) {
+        image.attributes[name] = Vec3{v->value().x, v->value().y, v->value().z};
+      } else if (const auto* vf = dynamic_cast<const Imf::V3fAttribute*>(&a)) {
+        image.attributes[name] = Vec3{vf->value().x, vf->value().y, vf->value().z};
+      }
+    }
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(source, "", std::string("cannot read EXR: ") + e.what());
+  }
+  return image;
+}
+
+}  // namespace vgrade::io
