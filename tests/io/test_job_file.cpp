@@ -1,0 +1,366 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "core/error.hpp"
+#include "io/job_file.hpp"
+#include "test_support.hpp"
+
+using namespace vgrade;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+// A scratch job folder with (placeholder) mesh and image files the parser can find.
+struct JobFolder {
+  std::filesystem::path dir = test::scratch_dir("job");
+  JobFolder() {
+    std::filesystem::create_directories(dir / "meshes");
+    for (const char* f : {"meshes/wall.stl", "meshes/oak_leaf.stl", "meshes/zone.stl", "logo.png"})
+      std::ofstream(dir / f) << "placeholder";
+  }
+  ~JobFolder() { std::filesystem::remove_all(dir); }
+  io::Job parse(const Json& j) const { return io::parse_job(j.dump(2), "job.json", dir); }
+  io::Job parse_text(const std::string& text) const { return io::parse_job(text, "job.json", dir); }
+};
+
+Json emboss_job() {
+  return Json::parse(R"JSON({
+    "version": 1,
+    "name": "emboss-wall",
+    "parts": [
+      {"name": "wall", "role": "build", "mesh": "meshes/wall.stl",
+       "transform": {"translate": [0, 0, 0]}},
+      {"name": "leaf", "role": "child", "mesh": "meshes/oak_leaf.stl", "parent": "wall",
+       "transform": {"translate": [67.5, 6.5, 55], "rotate_deg": [90, 0, 0], "scale": 1.5}},
+      {"name": "zone", "role": "settings", "mesh": "meshes/zone.stl",
+       "settings": {"infill_density": 0.4, "perimeters": 1, "infill": false}}
+    ],
+    "process": {"layer_height_mm": 1.2, "first_layer_height_mm": 1.5, "bead_width_mm": 6,
+                "perimeters": 1, "infill_density": 0.0, "infill_angle_deg": 0,
+                "infill_pattern": "grid", "top_solid_layers": 2, "bottom_solid_layers": 3,
+                "speeds": {"perimeter_mm_s": 8, "infill_mm_s": 12},
+                "slicing_direction": [0, 0, 2], "min_segment_mm": 0.5, "lead_mm": 1.5},
+    "output": {"dialect": "ded-esp", "esp_decimals": 3, "coordinate_decimals": 2,
+               "start_code": ["G21", "G90"]},
+    "fields": {"voxel_mm": 0.2, "exterior_band_voxels": 4},
+    "channels": {
+      "esp": {"unit": "ratio", "nominal": 1.0, "resolve": "max", "tolerance": 0.02,
+              "fields": [
+                {"type": "region", "mesh": "leaf", "value": 1.5, "blend_mm": 1.0,
+                 "continuity": "smoothstep"},
+                {"type": "expression", "expression": "1 + 0.1*clamp(-d_leaf, 0, 1e0)",
+                 "constants": {"k": 2.5}, "name": "fade"}
+              ]},
+      "power_w": {"nominal": 2000, "fields": [
+                {"type": "ramp", "d_from_mm": -3, "d_to_mm": 0, "value_from": 1800,
+                 "value_to": 2200, "continuity": "smootherstep", "clamp": false},
+                {"type": "image", "file": "logo.png", "origin": [0, 0, 10], "width_mm": 40,
+                 "height_mm": 20, "depth_mm": 2, "value_black": 1, "value_white": 0}]}
+    }
+  })JSON");
+}
+
+std::string message_of(const std::function<void()>& f, std::string* field = nullptr) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    if (field) *field = e.field();
+    return e.what();
+  }
+  return "<no error>";
+}
+
+}  // namespace
+
+TEST_CASE("A valid emboss job parses to the expected typed values", "[io][job]") {
+  JobFolder folder;
+  const io::Job job = folder.parse(emboss_job());
+  CHECK(job.version == 1);
+  CHECK(job.name == "emboss-wall");
+  REQUIRE(job.parts.size() == 3);
+  CHECK(job.parts[0].role == io::PartRole::Build);
+  CHECK(job.parts[1].role == io::PartRole::Child);
+  CHECK(job.parts[2].role == io::PartRole::Settings);
+  CHECK(&job.build_part() == &job.parts[0]);
+  CHECK(job.find_part("leaf") == 1);
+  CHECK(job.find_part("nope") == -1);
+  CHECK(job.parts[1].parent == "wall");
+  CHECK(job.parts[1].transform.scale == Vec3{1.5, 1.5, 1.5});
+  REQUIRE(job.parts[1].transform.rotations.size() == 3);
+  CHECK(job.parts[1].transform.rotations[0].deg == 90.0);
+  CHECK(job.parts[1].transform.rotations[0].axis == Vec3{1, 0, 0});
+  CHECK(job.parts[2].settings.infill_density == 0.4);
+  CHECK(job.parts[2].settings.perimeters == 1);
+  CHECK(job.parts[2].settings.infill == false);
+  CHECK_FALSE(job.parts[2].settings.infill_angle_deg.has_value());
+
+  CHECK(job.process.layer_height_mm == 1.2);
+  CHECK(job.process.first_layer_height_mm == 1.5);
+  CHECK(job.process.bead_width_mm == 6.0);
+  CHECK(job.process.infill_pattern == io::InfillPattern::Grid);
+  CHECK(job.process.top_solid_layers == 2);
+  CHECK(job.process.bottom_solid_layers == 3);
+  CHECK(job.process.speeds.perimeter_mm_s == 8.0);
+  CHECK(job.process.speeds.infill_mm_s == 12.0);
+  CHECK(job.process.speeds.skin_mm_s == io::ProcessSpeeds{}.skin_mm_s);  // default kept
+  CHECK(job.process.slicing_direction == Vec3{0, 0, 1});                 // normalised
+  CHECK(job.process.lead_mm == 1.5);
+
+  CHECK(job.output.gcode.dialect == io::GcodeDialect::DedEsp);
+  CHECK(job.output.gcode.esp_decimals == 3);
+  CHECK(job.output.gcode.coordinate_decimals == 2);
+  CHECK(job.output.gcode.start_code == std::string("G21\nG90"));
+  CHECK(job.output.gcode_file == "emboss-wall.gcode");
+  CHECK(job.sdf.voxel_mm == 0.2);
+  CHECK(job.sdf.exterior_band_voxels == 4.0);
+  CHECK(job.sdf.interior_band_voxels == fields::SdfSettings{}.interior_band_voxels);
+
+  REQUIRE(job.channels.size() == 2);
+  const fields::ChannelSpec& esp = job.channels[0];  // declaration order, not alphabetical
+  CHECK(esp.name == "esp");
+  CHECK(job.channels[1].name == "power_w");
+  CHECK(esp.unit == "ratio");
+  CHECK(esp.nominal == 1.0);
+  CHECK(esp.resolve == fields::Resolve::Max);
+  CHECK(esp.tolerance == 0.02);
+  REQUIRE(esp.fields.size() == 2);
+  const auto& region = std::get<fields::RegionField>(esp.fields[0].kind);
+  CHECK(region.mesh == "leaf");
+  CHECK(region.value == 1.5);
+  CHECK(region.blend_mm == 1.0);
+  CHECK(region.continuity == fields::Continuity::Smoothstep);
+  CHECK(esp.fields[0].name == "channels.esp.fields[0]");
+  CHECK(esp.fields[1].name == "fade");
+  CHECK(std::get<fields::ExpressionField>(esp.fields[1].kind).constants.at("k") == 2.5);
+
+  const fields::ChannelSpec& power = job.channels[1];
+  CHECK(power.resolve == fields::Resolve::FirstWins);
+  const auto& ramp = std::get<fields::RampField>(power.fields[0].kind);
+  CHECK(ramp.mesh.empty());
+  CHECK(ramp.d_from_mm == -3.0);
+  CHECK(ramp.value_to == 2200.0);
+  CHECK_FALSE(ramp.clamp);
+  CHECK(ramp.continuity == fields::Continuity::Smootherstep);
+  const auto& image = std::get<fields::ImageField>(power.fields[1].kind);
+  CHECK(image.file == folder.dir / "logo.png");
+  CHECK(image.origin == Vec3{0, 0, 10});
+  CHECK(image.width_mm == 40.0);
+  CHECK(image.value_black == 1.0);
+}
+
+TEST_CASE("Relative mesh paths resolve against the job file's folder", "[io][job]") {
+  JobFolder folder;
+  const auto job_path = folder.dir / "emboss.json";
+  std::ofstream(job_path) << emboss_job().dump(2);
+  const io::Job job = io::load_job(job_path);
+  CHECK(job.parts[0].mesh == (folder.dir / "meshes" / "wall.stl").lexically_normal());
+  CHECK(std::filesystem::exists(job.parts[1].mesh));
+  CHECK(job.source == job_path.string());
+
+  // The same job loaded from another working directory finds the same files.
+  const auto old_cwd = std::filesystem::current_path();
+  std::filesystem::current_path(std::filesystem::temp_directory_path());
+  const io::Job again = io::load_job(job_path);
+  std::filesystem::current_path(old_cwd);
+  CHECK(again.parts[0].mesh == job.parts[0].mesh);
+
+  // Absolute paths are kept.
+  Json j = emboss_job();
+  j["parts"][0]["mesh"] = test::model_path("box_20mm_cube.obj").string();
+  CHECK(folder.parse(j).parts[0].mesh == test::model_path("box_20mm_cube.obj").lexically_normal());
+}
+
+TEST_CASE("Invalid jobs name the JSON path at fault", "[io][job]") {
+  JobFolder folder;
+  struct Case {
+    const char* what;
+    std::function<void(Json&)> edit;
+    const char* field;
+    const char* message;
+  };
+  const std::vector<Case> cases = {
+      {"zero scale", [](Json& j) { j["parts"][1]["transform"]["scale"] = 0; },
+       "parts[1].transform.scale", "must be > 0"},
+      {"negative scale component", [](Json& j) { j["parts"][1]["transform"]["scale"] = {1, -1, 1}; },
+       "parts[1].transform.scale[1]", "must be > 0"},
+      {"typo in a process key", [](Json& j) { j["process"]["layer_hieght_mm"] = 0.5; },
+       "process.layer_hieght_mm", "did you mean \"layer_height_mm\""},
+      {"fractional perimeters", [](Json& j) { j["process"]["perimeters"] = 2.5; },
+       "process.perimeters", "expected an integer"},
+      {"string for a number", [](Json& j) { j["process"]["bead_width_mm"] = "6"; },
+       "process.bead_width_mm", "expected a number, got a string"},
+      {"missing mesh file", [](Json& j) { j["parts"][0]["mesh"] = "meshes/missing.stl"; },
+       "parts[0].mesh", "file not found"},
+      {"missing mesh key", [](Json& j) { j["parts"][0].erase("mesh"); },
+       "parts[0].mesh", "missing (required)"},
+      {"self parent", [](Json& j) { j["parts"][1]["parent"] = "leaf"; },
+       "parts[1].parent", "itself"},
+      {"parent cycle", [](Json& j) { j["parts"][0]["parent"] = "leaf"; },
+       "parts[0].parent", "parent cycle: wall -> leaf -> wall"},
+      {"unknown parent", [](Json& j) { j["parts"][1]["parent"] = "wal"; },
+       "parts[1].parent", "did you mean \"wall\""},
+      {"two build parts", [](Json& j) { j["parts"][1]["role"] = "build"; },
+       "parts", "exactly one part must have role \"build\", found 2"},
+      {"misspelt role", [](Json& j) { j["parts"][1]["role"] = "childe"; },
+       "parts[1].role", "did you mean \"child\""},
+      {"duplicate part name", [](Json& j) { j["parts"][2]["name"] = "wall"; },
+       "parts[2].name", "already the name of parts[0]"},
+      {"bad part name", [](Json& j) { j["parts"][2]["name"] = "3d zone"; },
+       "parts[2].name", "not a valid part name"},
+      {"unknown part in a field", [](Json& j) { j["channels"]["esp"]["fields"][0]["mesh"] = "lef"; },
+       "channels.esp.fields[0].mesh", "no part is named \"lef\" (did you mean \"leaf\"?)"},
+      {"unknown part in an expression",
+       [](Json& j) { j["channels"]["esp"]["fields"][1]["expression"] = "d_stem * 2"; },
+       "channels.esp.fields[1].expression", "\"d_stem\" refers to no part"},
+      {"misspelt field type", [](Json& j) { j["channels"]["esp"]["fields"][0]["type"] = "regoin"; },
+       "channels.esp.fields[0].type", "did you mean \"region\""},
+      {"key of another field type", [](Json& j) { j["channels"]["esp"]["fields"][0]["d_to_mm"] = 1; },
+       "channels.esp.fields[0].d_to_mm", "unknown key"},
+      {"bad resolve", [](Json& j) { j["channels"]["esp"]["resolve"] = "maximum"; },
+       "channels.esp.resolve", "is not one of first | max | min | average | add | multiply"},
+      {"bad continuity", [](Json& j) { j["channels"]["esp"]["fields"][0]["continuity"] = "cubic"; },
+       "channels.esp.fields[0].continuity", "is not one of linear | smoothstep | smootherstep"},
+      {"negative tolerance", [](Json& j) { j["channels"]["esp"]["tolerance"] = -0.1; },
+       "channels.esp.tolerance", "must be > 0"},
+      {"missing nominal", [](Json& j) { j["channels"]["power_w"].erase("nominal"); },
+       "channels.power_w.nominal", "missing (required)"},
+      {"version 2", [](Json& j) { j["version"] = 2; }, "version", "unsupported version 2"},
+      {"marlin key on ded-esp", [](Json& j) { j["output"]["filament_diameter_mm"] = 1.75; },
+       "output.filament_diameter_mm", "only for dialect \"marlin\""},
+      {"unknown dialect", [](Json& j) { j["output"]["dialect"] = "marln"; },
+       "output.dialect", "did you mean \"marlin\""},
+      {"place without point or ray", [](Json& j) { j["parts"][1]["place"] = {{"onto", "wall"}}; },
+       "parts[1].place", "exactly one of point or ray"},
+      {"place onto an unknown part",
+       [](Json& j) { j["parts"][1]["place"] = {{"onto", "wal"}, {"point", {0, 0, 0}}}; },
+       "parts[1].place.onto", "did you mean \"wall\""},
+      {"negative embed depth",
+       [](Json& j) {
+         j["parts"][1]["place"] = {{"onto", "wall"}, {"point", {0, 0, 0}}, {"embed_depth_mm", -1}};
+       },
+       "parts[1].place.embed_depth_mm", "must be >= 0"},
+      {"settings on a child part", [](Json& j) { j["parts"][1]["settings"] = {{"perimeters", 1}}; },
+       "parts[1].settings", "only parts with role \"settings\""},
+      {"zero slicing direction", [](Json& j) { j["process"]["slicing_direction"] = {0, 0, 0}; },
+       "process.slicing_direction", "zero vector"},
+      {"density above 1", [](Json& j) { j["process"]["infill_density"] = 1.5; },
+       "process.infill_density", "must be in [0, 1], got 1.5"},
+      {"short rotate_deg", [](Json& j) { j["parts"][1]["transform"]["rotate_deg"] = {90, 0}; },
+       "parts[1].transform.rotate_deg", "expected an array of 3 numbers"},
+      {"rotate and rotate_deg",
+       [](Json& j) {
+         j["parts"][1]["transform"]["rotate"] = Json::array({{{"axis", {0, 0, 1}}, {"deg", 5}}});
+       },
+       "parts[1].transform.rotate_deg", "not both"},
+      {"zero rotation axis",
+       [](Json& j) {
+         j["parts"][0]["transform"]["rotate"] = Json::array({{{"axis", {0, 0, 0}}, {"deg", 5}}});
+       },
+       "parts[0].transform.rotate[0].axis", "zero vector"},
+      {"unknown top-level key", [](Json& j) { j["chanels"] = Json::object(); },
+       "chanels", "did you mean \"channels\""},
+      {"parts is not an array", [](Json& j) { j["parts"] = {{"name", "wall"}}; },
+       "parts", "expected an array of parts, got an object"},
+      {"missing image file",
+       [](Json& j) { j["channels"]["power_w"]["fields"][1]["file"] = "nope.png"; },
+       "channels.power_w.fields[1].file", "file not found"},
+      {"bad channel name", [](Json& j) { j["channels"]["power w"] = {{"nominal", 1}}; },
+       "channels.power w", "not a valid channel name"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.what);
+    Json j = emboss_job();
+    c.edit(j);
+    std::string field;
+    const std::string message = message_of([&] { folder.parse(j); }, &field);
+    INFO(message);
+    CHECK(field == c.field);
+    CHECK(message.find(c.message) != std::string::npos);
+    CHECK(message.rfind("job.json: " + std::string(c.field) + ": ", 0) == 0);
+  }
+}
+
+TEST_CASE("Job syntax errors give line and column; hostile files fail cleanly", "[io][job]") {
+  JobFolder folder;
+  std::string field;
+  std::string message = message_of(
+      [&] { folder.parse_text("{\n  \"version\": 1,\n  \"name\": tru\n}\n"); }, &field);
+  CHECK(field.rfind("line 3, column ", 0) == 0);
+  CHECK(message.find("JSON syntax error") != std::string::npos);
+
+  message = message_of([&] { folder.parse_text("{\"version\": 1,\n \"name\": \"a\", \"name\": \"b\"}"); },
+                       &field);
+  CHECK(field == "name");
+  CHECK(message.find("key appears twice") != std::string::npos);
+  CHECK(message.find("line 2") != std::string::npos);
+
+  message = message_of([&] {
+    folder.parse_text(R"({"version": 1, "name": "a", "parts": [{"name": "w"}, {"name": "x", "name": 1}]})");
+  }, &field);
+  CHECK(field == "parts[1].name");
+
+  // 200,000 nested arrays: refused before any recursive code sees them.
+  const std::string deep = std::string(200000, '[') + std::string(200000, ']');
+  message = message_of([&] { folder.parse_text(deep); }, &field);
+  CHECK(message.find("nesting deeper than 32 levels") != std::string::npos);
+  CHECK(field == "line 1, column 33");
+
+  message = message_of([&] { folder.parse_text("[1, 2]"); }, &field);
+  CHECK(message.find("expected a job object, got an array") != std::string::npos);
+
+  message = message_of([&] { folder.parse_text(R"({"version": 1, "name": "x", "parts": [], "process": {"layer_height_mm": 1e999}})"); }, &field);
+  CHECK(message.find("number overflow") != std::string::npos);
+
+  io::JobParseOptions small;
+  small.max_bytes = 100;
+  message = message_of([&] { io::parse_job(emboss_job().dump(), "job.json", folder.dir, small); });
+  CHECK(message.find("larger than 100 bytes") != std::string::npos);
+  CHECK_THROWS_AS(io::load_job(folder.dir / "missing.json"), InputError);
+}
+
+TEST_CASE("Part transforms: scale, then rotations in order, then translation", "[io][job]") {
+  auto near = [](Vec3 a, Vec3 b) { return length(a - b) < 1e-9; };
+  io::PartTransform t;
+  t.scale = {2, 2, 2};
+  t.rotations = {{{0, 0, 1}, 90.0}};
+  t.translate_mm = {10, 0, 0};
+  CHECK(near(t.matrix().apply({1, 0, 0}), {10, 2, 0}));
+
+  JobFolder folder;
+  Json j = emboss_job();
+  j["parts"][1]["transform"] = {{"rotate_deg", {90, 90, 0}}};  // X first, then Y
+  const io::Job job = folder.parse(j);
+  const Affine3 m = job.parts[1].transform.matrix();
+  CHECK(near(m.apply({0, 1, 0}), {1, 0, 0}));  // (0,1,0) -X90-> (0,0,1) -Y90-> (1,0,0)
+  CHECK(near(m.apply({1, 0, 0}), {0, 0, -1}));  // X90 keeps it, Y90 takes +x to -z
+}
+
+TEST_CASE("A child part moves with its parent", "[io][job]") {
+  auto near = [](Vec3 a, Vec3 b) { return length(a - b) < 1e-9; };
+  JobFolder folder;
+  Json j = emboss_job();
+  j["parts"][0]["transform"] = {{"translate", {100, 0, 0}}, {"rotate_deg", {0, 0, 90}}};
+  j["parts"][1]["transform"] = {{"translate", {10, 0, 5}}};
+  // A grandchild chained through the leaf, declared before its parent to test order-independence.
+  j["parts"].insert(j["parts"].begin(),
+                    Json{{"name", "vein"}, {"role", "child"}, {"mesh", "meshes/oak_leaf.stl"},
+                         {"parent", "leaf"}, {"transform", {{"translate", {0, 1, 0}}}}});
+  const io::Job job = folder.parse(j);
+  const std::vector<Affine3> world = io::placed_transforms(job);
+  REQUIRE(world.size() == 4);
+  CHECK(near(world[1].apply({0, 0, 0}), {100, 0, 0}));           // wall
+  CHECK(near(world[2].apply({0, 0, 0}), {100, 10, 5}));          // leaf: rotated with the wall
+  CHECK(near(world[0].apply({0, 0, 0}), {99, 10, 5}));           // vein: local +y → world −x
+  CHECK(near(world[3].apply({1, 2, 3}), {1, 2, 3}));             // zone: no parent, identity
+
+  j["parts"][1]["transform"]["translate"] = {250, 0, 0};
+  const std::vector<Affine3> moved = io::placed_transforms(folder.parse(j));
+  CHECK(near(moved[2].apply({0, 0, 0}) - world[2].apply({0, 0, 0}), {150, 0, 0}));
+  CHECK(near(moved[0].apply({0, 0, 0}) - world[0].apply({0, 0, 0}), {150, 0, 0}));
+}
