@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "io/atomic_file.hpp"
 #include "io/job_file.hpp"
 #include "test_support.hpp"
 
@@ -363,4 +364,30 @@ TEST_CASE("A child part moves with its parent", "[io][job]") {
   const std::vector<Affine3> moved = io::placed_transforms(folder.parse(j));
   CHECK(near(moved[2].apply({0, 0, 0}) - world[2].apply({0, 0, 0}), {150, 0, 0}));
   CHECK(near(moved[0].apply({0, 0, 0}) - world[0].apply({0, 0, 0}), {150, 0, 0}));
+}
+
+TEST_CASE("The example in docs/job-format.md parses against examples/emboss-wall", "[io][job]") {
+  const std::string doc = io::read_file(test::source_path("docs/job-format.md"));
+  const std::size_t marker = doc.find("<!-- example: emboss -->");
+  REQUIRE(marker != std::string::npos);
+  const std::size_t start = doc.find("```json\n", marker);
+  REQUIRE(start != std::string::npos);
+  const std::size_t end = doc.find("\n```", start + 8);
+  REQUIRE(end != std::string::npos);
+  const std::string text = doc.substr(start + 8, end - start - 8);
+
+  const auto folder = test::source_path("examples/emboss-wall");
+  const io::Job job = io::parse_job(text, "docs/job-format.md", folder);
+  CHECK(job.name == "emboss-wall");
+  REQUIRE(job.parts.size() == 2);
+  CHECK(std::filesystem::exists(job.parts[0].mesh));
+  CHECK(job.parts[1].role == io::PartRole::Child);
+  REQUIRE(job.parts[1].place.has_value());
+  CHECK(job.parts[1].place->onto == "wall");
+  CHECK(job.parts[1].place->embed_depth_mm == 1.0);
+  CHECK(*job.parts[1].place->ray_direction == Vec3{0, 1, 0});
+  REQUIRE(job.channels.size() == 1);
+  CHECK(job.channels[0].nominal == 1.0);
+  CHECK(std::get<fields::RegionField>(job.channels[0].fields.at(0).kind).value == 1.5);
+  CHECK(job.output.gcode.dialect == io::GcodeDialect::DedEsp);
 }
