@@ -1,0 +1,142 @@
+#pragma once
+/// \file field_set.hpp
+/// Channels compiled into sampleable field stacks over shared signed-distance grids.
+///
+/// Semantics (all positions mm in the job frame, d = signed distance, negative inside):
+///
+/// Each field at a point yields a value v and a weight w in [0, 1]; it *contributes* when w > 0.
+/// - Region: v = value; w = 1 for d <= -blend/2, 0 for d >= +blend/2, and in between
+///   shape((blend/2 - d) / blend) with shape = the field's Continuity. blend_mm = 0: w = 1 for
+///   d <= 0, else 0 (the surface counts as inside).
+/// - Ramp: t = (d - d_from) / (d_to - d_from); v = value_from + shape(t)·(value_to - value_from),
+///   w = 1 for t in [0, 1]; outside, t is clamped to [0, 1] when `clamp`, else w = 0.
+///   d_from == d_to is a step (t = 0 below, 1 at or above). An empty mesh = the build part.
+/// - Expression: v = formula, w = 1 everywhere. Variables: x, y, z (mm), layer (index),
+///   d (distance to the build part), d_<part> (distance to a part; characters other than
+///   [A-Za-z0-9_] in the part name become '_'), the field's constants; functions: muParser's
+///   built-ins (sin, sqrt, min, max, ...) plus clamp(v, lo, hi) and smoothstep(e0, e1, x).
+///   A non-finite result does not contribute (w = 0).
+/// - Volume: trilinear in the .vdb float grid (job point mapped by spec.transform⁻¹, then the
+///   grid's own world→index transform); w = 1 inside the active voxel bounding box (index
+///   space, voxel centres inclusive), else 0.
+/// - Image: the box origin + s·width·û + t·height·v̂ + r·depth·n̂, (s, t, r) in [0, 1]³;
+///   bilinear over pixel centres (edge pixels clamp), gray g in [0, 1] (8-bit),
+///   v = value_black + g·(value_white - value_black); w = 1 inside the box, else 0.
+///   t = 0 is the image's bottom row.
+/// shape: Linear t, Smoothstep 3t²-2t³ (C1), Smootherstep 6t⁵-15t⁴+10t³ (C2).
+///
+/// Resolve over fields f1 (highest priority) .. fn with nominal N; where none contributes the
+/// result is N for every rule.
+/// - FirstWins: painter's order, a = N, then for i = n..1: a = a + w_i·(v_i - a). A field with
+///   w = 1 hides everything below it; a soft edge blends over what lies below.
+/// - Max / Min: max / min over contributing fields of e_i = N + w_i·(v_i - N).
+/// - Average: (Σ w_i v_i + max(0, 1 - Σ w_i)·N) / max(1, Σ w_i) (weighted mean, N fills the
+///   missing weight below 1).
+/// - Add: N + Σ w_i·v_i (fields are offsets).
+/// - Multiply: N · Π (1 + w_i·(v_i - 1)) (fields are factors).
+///
+/// Distances are clamped at the band (see sdf_grid.hpp). build_field_set widens a mesh's band
+/// so that every ramp range and region blend on it lies inside the band; distances used in
+/// expressions get the SdfSettings band only.
+
+#include <cstddef>
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/geometry.hpp"
+#include "core/mesh.hpp"
+#include "core/progress.hpp"
+#include "fields/field_spec.hpp"
+#include "fields/sdf_grid.hpp"
+#include "fields/voxel_budget.hpp"
+
+namespace vgrade::fields {
+
+struct FieldSetOptions {
+  VoxelBudget budget;          ///< over all grids of the set
+  bool widen_bands = true;     ///< widen bands to cover ramp ranges and region blends
+};
+
+struct FieldSetReport {
+  std::vector<SdfBuildReport> sdfs;   ///< one per distinct mesh, in sdf_names() order
+  std::vector<std::string> warnings;  ///< user-facing
+};
+
+class Sampler;
+
+/// Immutable after build; share it read-only between threads, each with its own Sampler.
+class FieldSet {
+ public:
+  struct Impl;
+
+  FieldSet();
+  explicit FieldSet(std::unique_ptr<Impl> impl);
+  ~FieldSet();
+  FieldSet(FieldSet&&) noexcept;
+  FieldSet& operator=(FieldSet&&) noexcept;
+
+  std::size_t channel_count() const;
+  const ChannelSpec& channel(std::size_t index) const;
+  /// Index of channel `name`, or nullopt.
+  std::optional<std::size_t> find_channel(const std::string& name) const;
+
+  /// Part names that have a distance grid, sorted.
+  std::vector<std::string> sdf_names() const;
+  /// The grid of part `name`; throws InputError when there is none.
+  const SdfGrid& sdf(const std::string& name) const;
+
+  const FieldSetReport& report() const;
+
+  /// out[i] = channel value at pts[i] on layer `layer`. Thread-safe given one Sampler per task.
+  void sample(std::size_t channel, std::span<const Vec3> pts, int layer, std::span<double> out,
+              Sampler& sampler) const;
+  /// Signed distance to part `name` (mm), clamped at the band.
+  void sample_sdf(const std::string& name, std::span<const Vec3> pts, std::span<double> out,
+                  Sampler& sampler) const;
+  /// ∇d of part `name` (central differences over one voxel; unit length in the band).
+  void sample_sdf_gradient(const std::string& name, std::span<const Vec3> pts,
+                           std::span<Vec3> out, Sampler& sampler) const;
+
+  /// Convenience: parallel over chunks with one Sampler each.
+  std::vector<double> sample_parallel(std::size_t channel, std::span<const Vec3> pts,
+                                      int layer) const;
+
+  const Impl& impl() const;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Per-task sampling state: OpenVDB accessors (one per grid), muParser instances (one per
+/// expression field), scratch buffers. Not thread-safe; the FieldSet must outlive it.
+class Sampler {
+ public:
+  explicit Sampler(const FieldSet& set);
+  ~Sampler();
+  Sampler(Sampler&&) noexcept;
+  Sampler& operator=(Sampler&&) noexcept;
+
+  struct State;
+  State& state() { return *state_; }
+
+ private:
+  std::unique_ptr<State> state_;
+};
+
+/// Builds every referenced mesh's SDF once (shared by channels), compiles expressions, loads
+/// volume and image files. `meshes_by_part_name` must hold every part a field refers to;
+/// `build_part_name` is the part meant by an empty ramp mesh and by `d`.
+/// Errors are InputError with field paths like "channels.esp.fields[1].expression".
+FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
+                         const std::map<std::string, const TriangleMesh*>& meshes_by_part_name,
+                         const SdfSettings& settings, const std::string& build_part_name,
+                         const FieldSetOptions& options = {}, const ProgressFn& progress = {});
+
+/// The transition shape on t in [0, 1] (t is clamped).
+double continuity_shape(Continuity c, double t);
+
+}  // namespace vgrade::fields

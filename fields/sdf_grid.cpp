@@ -1,0 +1,397 @@
+#include "fields/sdf_grid.hpp"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/util/NullInterrupter.h>
+
+#include "core/error.hpp"
+#include "core/parallel.hpp"
+#include "fields/sdf_grid_impl.hpp"
+
+namespace vgrade::fields {
+
+namespace {
+
+void ensure_openvdb_initialized() {
+  static const bool done = [] {
+    openvdb::initialize();
+    return true;
+  }();
+  (void)done;
+}
+
+// Forwards OpenVDB's progress into the ProgressFn; once cancelled, stays cancelled.
+class ProgressInterrupter : public openvdb::util::NullInterrupter {
+ public:
+  ProgressInterrupter(const ProgressFn& fn, std::string stage) : fn_(fn), stage_(std::move(stage)) {}
+  bool wasInterrupted(int percent = -1) override {
+    if (cancelled_.load(std::memory_order_relaxed)) return true;
+    if (!fn_) return false;
+    const double f = percent < 0 ? -1.0 : percent / 100.0;
+    if (!fn_(stage_, f < 0 ? 0.0 : f)) cancelled_.store(true);
+    return cancelled_.load();
+  }
+  bool cancelled() const { return cancelled_.load(); }
+
+ private:
+  const ProgressFn& fn_;
+  std::string stage_;
+  std::atomic<bool> cancelled_{false};
+};
+
+// Edge function of P against the directed edge A→B, computed from a canonical endpoint order so
+// that the two triangles sharing an edge get exactly opposite values (consistent ray counts).
+double edge_function(const std::array<double, 2>& a, const std::array<double, 2>& b,
+                     const std::array<double, 2>& p) {
+  const bool swap = (b[0] < a[0]) || (b[0] == a[0] && b[1] < a[1]);
+  const auto& s = swap ? b : a;
+  const auto& t = swap ? a : b;
+  const double e = (t[0] - s[0]) * (p[1] - s[1]) - (t[1] - s[1]) * (p[0] - s[0]);
+  return swap ? -e : e;
+}
+
+// Top-left tie rule for counter-clockwise triangles: a point on an edge belongs to exactly one
+// of the two triangles sharing it.
+bool owns_edge(const std::array<double, 2>& a, const std::array<double, 2>& b) {
+  const double dx = b[0] - a[0], dy = b[1] - a[1];
+  return dy < 0 || (dy == 0 && dx < 0);
+}
+
+// Hits of axis-parallel rays (one per voxel column) with the mesh, in index space.
+struct ColumnHits {
+  int axis = 0;            // ray direction
+  int b_axis = 1, c_axis = 2;
+  int b0 = 0, c0 = 0, nb = 0, nc = 0;
+  std::vector<std::vector<float>> hits;  // sorted ray parameters (index coordinate along axis)
+
+  const std::vector<float>* column(int b, int c) const {
+    const int ib = b - b0, ic = c - c0;
+    if (ib < 0 || ic < 0 || ib >= nb || ic >= nc) return nullptr;
+    return &hits[static_cast<std::size_t>(ic) * nb + ib];
+  }
+};
+
+ColumnHits rasterize_rays(const std::vector<openvdb::Vec3d>& pts_index,
+                          const std::vector<openvdb::Vec3I>& tris, int axis,
+                          const openvdb::CoordBBox& range) {
+  ColumnHits h;
+  h.axis = axis;
+  h.b_axis = (axis + 1) % 3;
+  h.c_axis = (axis + 2) % 3;
+  h.b0 = range.min()[h.b_axis];
+  h.c0 = range.min()[h.c_axis];
+  h.nb = range.max()[h.b_axis] - h.b0 + 1;
+  h.nc = range.max()[h.c_axis] - h.c0 + 1;
+  h.hits.assign(static_cast<std::size_t>(h.nb) * h.nc, {});
+  for (const auto& t : tris) {
+    std::array<std::array<double, 2>, 3> q;
+    std::array<double, 3> a;
+    for (int v = 0; v < 3; ++v) {
+      const auto& p = pts_index[t[v]];
+      q[v] = {p[h.b_axis], p[h.c_axis]};
+      a[v] = p[axis];
+    }
+    double area2 = edge_function(q[0], q[1], q[2]);
+    if (area2 == 0.0) continue;  // edge-on: its neighbours own the crossing
+    if (area2 < 0) {
+      std::swap(q[1], q[2]);
+      std::swap(a[1], a[2]);
+      area2 = -area2;
+    }
+    const int bmin = static_cast<int>(std::ceil(std::min({q[0][0], q[1][0], q[2][0]})));
+    const int bmax = static_cast<int>(std::floor(std::max({q[0][0], q[1][0], q[2][0]})));
+    const int cmin = static_cast<int>(std::ceil(std::min({q[0][1], q[1][1], q[2][1]})));
+    const int cmax = static_cast<int>(std::floor(std::max({q[0][1], q[1][1], q[2][1]})));
+    for (int c = std::max(cmin, h.c0); c <= std::min(cmax, h.c0 + h.nc - 1); ++c)
+      for (int b = std::max(bmin, h.b0); b <= std::min(bmax, h.b0 + h.nb - 1); ++b) {
+        const std::array<double, 2> p{double(b), double(c)};
+        const double w0 = edge_function(q[1], q[2], p);
+        const double w1 = edge_function(q[2], q[0], p);
+        const double w2 = edge_function(q[0], q[1], p);
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        if (w0 == 0 && !owns_edge(q[1], q[2])) continue;
+        if (w1 == 0 && !owns_edge(q[2], q[0])) continue;
+        if (w2 == 0 && !owns_edge(q[0], q[1])) continue;
+        const double s = w0 + w1 + w2;
+        const double t_hit = (w0 * a[0] + w1 * a[1] + w2 * a[2]) / s;
+        h.hits[static_cast<std::size_t>(c - h.c0) * h.nb + (b - h.b0)].push_back(
+            static_cast<float>(t_hit));
+      }
+  }
+  for (auto& col : h.hits) std::sort(col.begin(), col.end());
+  return h;
+}
+
+// Number of the six half-rays from voxel `ijk` (index space) with odd crossing parity.
+int inside_votes(const std::array<ColumnHits, 3>& rays, const openvdb::Coord& ijk) {
+  int votes = 0;
+  for (const auto& r : rays) {
+    const auto* col = r.column(ijk[r.b_axis], ijk[r.c_axis]);
+    if (!col) continue;
+    const float t = static_cast<float>(ijk[r.axis]);
+    const auto below = std::lower_bound(col->begin(), col->end(), t) - col->begin();
+    const auto above = static_cast<std::ptrdiff_t>(col->size()) - below;
+    votes += static_cast<int>(below & 1) + static_cast<int>(above & 1);
+  }
+  return votes;
+}
+
+}  // namespace
+
+MeshTopologyReport analyze_topology(const TriangleMesh& mesh) {
+  MeshTopologyReport r;
+  r.triangles = mesh.faces.size();
+  // One entry per directed edge: undirected key and direction bit; sorting groups an edge's uses.
+  std::vector<std::uint64_t> edges;
+  edges.reserve(mesh.faces.size() * 3);
+  for (const auto& f : mesh.faces) {
+    if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) {
+      ++r.degenerate_faces;
+      continue;
+    }
+    const Vec3 a = mesh.vertices[f[0]], b = mesh.vertices[f[1]], c = mesh.vertices[f[2]];
+    if (length(cross(b - a, c - a)) == 0.0) ++r.degenerate_faces;
+    for (int e = 0; e < 3; ++e) {
+      const std::uint32_t u = f[e], v = f[(e + 1) % 3];
+      const std::uint64_t lo = std::min(u, v), hi = std::max(u, v);
+      edges.push_back((lo << 33) | (hi << 1) | (u < v ? 1u : 0u));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    std::size_t forward = 0;
+    while (j < edges.size() && (edges[j] >> 1) == (edges[i] >> 1)) forward += edges[j++] & 1u;
+    const std::size_t uses = j - i;
+    if (uses == 1) ++r.boundary_edges;
+    else if (uses > 2) ++r.non_manifold_edges;
+    else if (forward != 1) ++r.inconsistent_edges;
+    i = j;
+  }
+  return r;
+}
+
+double surface_area_mm2(const TriangleMesh& mesh) {
+  double a = 0.0;
+  for (const auto& f : mesh.faces) {
+    const Vec3 p = mesh.vertices[f[0]], q = mesh.vertices[f[1]], s = mesh.vertices[f[2]];
+    a += 0.5 * length(cross(q - p, s - p));
+  }
+  return a;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+SdfGrid::SdfGrid(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
+
+const SdfGrid::Impl& SdfGrid::impl() const {
+  if (!impl_) throw InternalError("SdfGrid: empty handle");
+  return *impl_;
+}
+const std::string& SdfGrid::name() const { return impl().name; }
+double SdfGrid::voxel_mm() const { return impl().voxel_mm; }
+double SdfGrid::exterior_band_mm() const { return impl().exterior_band_mm; }
+double SdfGrid::interior_band_mm() const { return impl().interior_band_mm; }
+BBox3 SdfGrid::active_bbox() const { return impl().active_bbox; }
+std::uint64_t SdfGrid::active_voxels() const { return impl().active_voxels; }
+std::uint64_t SdfGrid::memory_bytes() const { return impl().memory_bytes; }
+
+double SdfGrid::sample(Vec3 p) const {
+  Accessor a(*this);
+  return a.sample(p);
+}
+
+void SdfGrid::sample(std::span<const Vec3> pts, std::span<double> out) const {
+  if (out.size() != pts.size()) throw InternalError("SdfGrid::sample: size mismatch");
+  for_each_range(pts.size(), [&](std::size_t b, std::size_t e) {
+    Accessor a(*this);
+    a.sample(pts.subspan(b, e - b), out.subspan(b, e - b));
+  }, auto_policy(pts.size(), 4096), 4096);
+}
+
+double SdfGrid::sample_uncached(Vec3 p) const {
+  const Impl& im = impl();
+  openvdb::FloatGrid::ConstAccessor acc = im.grid->getConstAccessor();
+  const openvdb::Vec3d ijk = im.grid->transform().worldToIndex(openvdb::Vec3d(p.x, p.y, p.z));
+  return openvdb::tools::BoxSampler::sample(acc, ijk);
+}
+
+struct SdfGrid::Accessor::State {
+  explicit State(const Impl& im) : reader(im.grid->tree()), inv_voxel(1.0 / im.voxel_mm),
+                                   voxel(im.voxel_mm) {}
+  CachedTrilinear reader;
+  double inv_voxel;
+  double voxel;
+};
+
+SdfGrid::Accessor::Accessor(const SdfGrid& grid) : state_(std::make_unique<State>(grid.impl())) {}
+SdfGrid::Accessor::~Accessor() = default;
+SdfGrid::Accessor::Accessor(Accessor&&) noexcept = default;
+SdfGrid::Accessor& SdfGrid::Accessor::operator=(Accessor&&) noexcept = default;
+
+double SdfGrid::Accessor::sample(Vec3 p) {
+  const double s = state_->inv_voxel;
+  return state_->reader.sample(p.x * s, p.y * s, p.z * s);
+}
+
+void SdfGrid::Accessor::sample(std::span<const Vec3> pts, std::span<double> out) {
+  const double s = state_->inv_voxel;
+  const std::size_t n = std::min(pts.size(), out.size());
+  for (std::size_t i = 0; i < n; ++i)
+    out[i] = state_->reader.sample(pts[i].x * s, pts[i].y * s, pts[i].z * s);
+}
+
+Vec3 SdfGrid::Accessor::gradient(Vec3 p) {
+  const double h = 0.5 * state_->voxel;
+  const double inv = 1.0 / (2.0 * h);
+  return {(sample({p.x + h, p.y, p.z}) - sample({p.x - h, p.y, p.z})) * inv,
+          (sample({p.x, p.y + h, p.z}) - sample({p.x, p.y - h, p.z})) * inv,
+          (sample({p.x, p.y, p.z + h}) - sample({p.x, p.y, p.z - h})) * inv};
+}
+
+// ---------------------------------------------------------------------------------------------
+
+SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const std::string& name,
+                  SdfBuildReport* report_out, const ProgressFn& progress,
+                  const VoxelBudget& budget) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SdfBuildReport report;
+  report.mesh = name;
+  report.voxel_mm = settings.voxel_mm;
+  if (!(settings.voxel_mm > 0.0) || !std::isfinite(settings.voxel_mm))
+    throw InputError("", name, "voxel_mm must be a positive number (got " +
+                                   std::to_string(settings.voxel_mm) + ")");
+  if (!(settings.exterior_band_voxels >= 1.0) || !(settings.interior_band_voxels >= 1.0) ||
+      !std::isfinite(settings.exterior_band_voxels) ||
+      !std::isfinite(settings.interior_band_voxels))
+    throw InputError("", name, "SDF band widths must be at least 1 voxel");
+  if (mesh.empty()) throw InputError("", name, "mesh has no triangles; cannot build an SDF");
+  for (const auto& f : mesh.faces)
+    for (auto v : f)
+      if (v >= mesh.vertices.size())
+        throw InputError("", name, "face refers to vertex " + std::to_string(v) + " of " +
+                                       std::to_string(mesh.vertices.size()));
+
+  report.topology = analyze_topology(mesh);
+  const bool closed = report.topology.closed();
+  const double area = surface_area_mm2(mesh);
+  const BBox3 box = mesh.bbox();
+  const bool fill = settings.fill_interior && closed;
+  if (settings.fill_interior && !closed)
+    report.warnings.push_back("fill_interior ignored for open or broken mesh '" + name +
+                              "': interior distances clamp at the band");
+  const double ext_vox = settings.exterior_band_voxels;
+  const double int_vox = closed ? settings.interior_band_voxels
+                                : std::max(settings.exterior_band_voxels,
+                                           settings.interior_band_voxels);
+  const VoxelEstimate est = estimate_sdf_cost(area, box, settings.voxel_mm, closed ? ext_vox : int_vox,
+                                              int_vox, fill);
+  report.estimated_voxels = est.voxels;
+  if (est.voxels > budget.max_voxels || est.bytes > budget.max_bytes) {
+    const double fit = voxel_size_that_fits(area, box, closed ? ext_vox : int_vox, int_vox, fill,
+                                            budget.max_voxels);
+    throw InputError("", name,
+                     "SDF of mesh '" + name + "' at voxel_mm " + std::to_string(settings.voxel_mm) +
+                         " needs about " + std::to_string(est.voxels) + " voxels (" +
+                         std::to_string(est.bytes >> 20) + " MiB), over the budget of " +
+                         std::to_string(budget.max_voxels) + " voxels; try voxel_mm " +
+                         std::to_string(fit) + " or larger");
+  }
+
+  ensure_openvdb_initialized();
+  const double h = settings.voxel_mm;
+  auto xform = openvdb::math::Transform::createLinearTransform(h);
+  std::vector<openvdb::Vec3s> pts;
+  pts.reserve(mesh.vertices.size());
+  for (const Vec3& v : mesh.vertices)
+    pts.emplace_back(static_cast<float>(v.x), static_cast<float>(v.y), static_cast<float>(v.z));
+  std::vector<openvdb::Vec3I> tris;
+  tris.reserve(mesh.faces.size());
+  for (const auto& f : mesh.faces) tris.emplace_back(f[0], f[1], f[2]);
+  const std::vector<openvdb::Vec4I> quads;
+
+  ProgressInterrupter interrupter(progress, "sdf " + name);
+  openvdb::FloatGrid::Ptr grid;
+  if (closed) {
+    report.sign = SignMethod::FloodFill;
+    const float in_band = fill ? std::numeric_limits<float>::max() : static_cast<float>(int_vox);
+    grid = openvdb::tools::meshToSignedDistanceField<openvdb::FloatGrid>(
+        interrupter, *xform, pts, tris, quads, static_cast<float>(ext_vox), in_band);
+    report.exterior_band_mm = ext_vox * h;
+    report.interior_band_mm = fill ? std::numeric_limits<double>::infinity() : int_vox * h;
+    report.interior_filled = fill;
+  } else {
+    report.sign = SignMethod::RayVote;
+    const float band = static_cast<float>(int_vox);
+    grid = openvdb::tools::meshToUnsignedDistanceField<openvdb::FloatGrid>(interrupter, *xform, pts,
+                                                                         tris, quads, band);
+    if (interrupter.cancelled()) throw InputError("", name, "cancelled");
+    // Sign every active voxel by the majority of six half-ray parities (±x, ±y, ±z) through
+    // the voxel centre; a hole spoils few of the six rays, so the vote survives it.
+    std::vector<openvdb::Vec3d> pts_index;
+    pts_index.reserve(mesh.vertices.size());
+    for (const Vec3& v : mesh.vertices) pts_index.emplace_back(v.x / h, v.y / h, v.z / h);
+    const openvdb::CoordBBox range = grid->evalActiveVoxelBoundingBox();
+    std::array<ColumnHits, 3> rays;
+    for_each_index(3, [&](std::size_t a) {
+      rays[a] = rasterize_rays(pts_index, tris, static_cast<int>(a), range);
+    });
+    std::vector<openvdb::FloatTree::LeafNodeType*> leaves;
+    leaves.reserve(grid->tree().leafCount());
+    for (auto it = grid->tree().beginLeaf(); it; ++it) leaves.push_back(it.getLeaf());
+    std::vector<std::size_t> ties(leaves.size(), 0);
+    for_each_index(leaves.size(), [&](std::size_t li) {
+      auto* leaf = leaves[li];
+      for (auto it = leaf->beginValueOn(); it; ++it) {
+        const int votes = inside_votes(rays, it.getCoord());
+        if (votes == 3) ++ties[li];
+        if (votes > 3) it.setValue(-std::fabs(*it));
+      }
+    }, ExecutionPolicy::Par, 16);
+    std::size_t tie_count = 0;
+    for (auto t : ties) tie_count += t;
+    grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    openvdb::tools::signedFloodFill(grid->tree());
+    report.exterior_band_mm = int_vox * h;
+    report.interior_band_mm = int_vox * h;
+    report.warnings.push_back(
+        "mesh '" + name + "' is not closed (" + std::to_string(report.topology.boundary_edges) +
+        " boundary, " + std::to_string(report.topology.non_manifold_edges) + " non-manifold, " +
+        std::to_string(report.topology.inconsistent_edges) +
+        " inconsistently oriented edges): sign taken from a 6-ray parity vote" +
+        (tie_count ? " (" + std::to_string(tie_count) + " tied voxels set outside)" : ""));
+  }
+  if (interrupter.cancelled() || !grid) throw InputError("", name, "cancelled");
+  grid->setName(name);
+
+  auto impl = std::make_shared<SdfGrid::Impl>();
+  impl->grid = grid;
+  impl->name = name;
+  impl->voxel_mm = h;
+  impl->exterior_band_mm = report.exterior_band_mm;
+  impl->interior_band_mm = report.interior_band_mm;
+  impl->active_voxels = grid->activeVoxelCount();
+  impl->memory_bytes = grid->memUsage();
+  const openvdb::CoordBBox ab = grid->evalActiveVoxelBoundingBox();
+  if (!ab.empty()) {
+    impl->active_bbox.extend({ab.min().x() * h, ab.min().y() * h, ab.min().z() * h});
+    impl->active_bbox.extend({ab.max().x() * h, ab.max().y() * h, ab.max().z() * h});
+  }
+  report.active_voxels = impl->active_voxels;
+  report.memory_bytes = impl->memory_bytes;
+  report.build_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (report_out) *report_out = std::move(report);
+  return SdfGrid(std::move(impl));
+}
+
+}  // namespace vgrade::fields

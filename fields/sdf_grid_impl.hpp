@@ -1,0 +1,86 @@
+#pragma once
+/// \file sdf_grid_impl.hpp
+/// Internal to fields/ (and the vdb_access.hpp adapter): the OpenVDB side of SdfGrid and a
+/// cached trilinear reader. Includes OpenVDB; never include it from a public fields/ header.
+
+#include <cmath>
+#include <string>
+
+#include <openvdb/openvdb.h>
+
+#include "fields/sdf_grid.hpp"
+
+namespace vgrade::fields {
+
+struct SdfGrid::Impl {
+  openvdb::FloatGrid::Ptr grid;  ///< transform: uniform scale voxel_mm, voxel centres at i·h
+  std::string name;
+  double voxel_mm = 0.0;
+  double exterior_band_mm = 0.0;
+  double interior_band_mm = 0.0;
+  BBox3 active_bbox;
+  std::uint64_t active_voxels = 0;
+  std::uint64_t memory_bytes = 0;
+};
+
+/// Trilinear reads in index space with a cached leaf: when the 2×2×2 stencil lies inside one
+/// leaf (7/8 of cases per axis) the eight values come straight from the leaf buffer; otherwise
+/// the tree accessor (which caches its own path) answers. One per task.
+class CachedTrilinear {
+ public:
+  using TreeT = openvdb::FloatTree;
+  using LeafT = TreeT::LeafNodeType;
+
+  explicit CachedTrilinear(const TreeT& tree) : acc_(tree) {}
+
+  /// φ at index-space position (x, y, z).
+  double sample(double x, double y, double z) {
+    const double fx0 = std::floor(x), fy0 = std::floor(y), fz0 = std::floor(z);
+    const int i = static_cast<int>(fx0), j = static_cast<int>(fy0), k = static_cast<int>(fz0);
+    const double fx = x - fx0, fy = y - fy0, fz = z - fz0;
+    double v[8];
+    if ((i & 7) != 7 && (j & 7) != 7 && (k & 7) != 7) {
+      const openvdb::Coord origin(i & ~7, j & ~7, k & ~7);
+      if (!(has_leaf_ && origin == leaf_origin_)) {
+        leaf_ = acc_.probeConstLeaf(origin);
+        leaf_origin_ = origin;
+        has_leaf_ = true;
+        if (!leaf_) tile_value_ = acc_.getValue(origin);
+      }
+      if (!leaf_) return tile_value_;  // a constant tile covers the whole stencil
+      const float* data = leaf_->buffer().data();
+      const int o = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7);
+      v[0] = data[o];
+      v[1] = data[o + 1];       // k+1
+      v[2] = data[o + 8];       // j+1
+      v[3] = data[o + 9];       // j+1 k+1
+      v[4] = data[o + 64];      // i+1
+      v[5] = data[o + 65];
+      v[6] = data[o + 72];
+      v[7] = data[o + 73];
+    } else {
+      openvdb::Coord c(i, j, k);
+      v[0] = acc_.getValue(c);
+      c[2] += 1; v[1] = acc_.getValue(c);
+      c[1] += 1; v[3] = acc_.getValue(c);
+      c[2] -= 1; v[2] = acc_.getValue(c);
+      c[0] += 1; v[6] = acc_.getValue(c);
+      c[2] += 1; v[7] = acc_.getValue(c);
+      c[1] -= 1; v[5] = acc_.getValue(c);
+      c[2] -= 1; v[4] = acc_.getValue(c);
+    }
+    const double a00 = v[0] + (v[1] - v[0]) * fz, a01 = v[2] + (v[3] - v[2]) * fz;
+    const double a10 = v[4] + (v[5] - v[4]) * fz, a11 = v[6] + (v[7] - v[6]) * fz;
+    const double b0 = a00 + (a01 - a00) * fy, b1 = a10 + (a11 - a10) * fy;
+    return b0 + (b1 - b0) * fx;
+  }
+
+ private:
+  openvdb::tree::ValueAccessor<const TreeT> acc_;
+  const LeafT* leaf_ = nullptr;
+  openvdb::Coord leaf_origin_;
+  bool has_leaf_ = false;
+  double tile_value_ = 0.0;
+};
+
+}  // namespace vgrade::fields

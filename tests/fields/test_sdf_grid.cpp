@@ -1,0 +1,241 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "core/error.hpp"
+#include "fields/sdf_grid.hpp"
+#include "fields/voxel_budget.hpp"
+#include "fields_test_util.hpp"
+#include "test_support.hpp"
+
+using namespace vgrade;
+using namespace vgrade::fields;
+
+namespace {
+
+TriangleMesh box_without_top(Vec3 lo, Vec3 hi) {
+  TriangleMesh m = test::make_box(lo, hi);
+  // make_box's faces 2 and 3 form the z = hi face.
+  m.faces.erase(m.faces.begin() + 2, m.faces.begin() + 4);
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("topology counts defects", "[fields][sdf]") {
+  const TriangleMesh closed = test::make_box({0, 0, 0}, {1, 1, 1});
+  CHECK(analyze_topology(closed).closed());
+  const auto open = analyze_topology(box_without_top({0, 0, 0}, {1, 1, 1}));
+  CHECK(open.boundary_edges == 4);
+  CHECK(open.non_manifold_edges == 0);
+  TriangleMesh flipped = closed;
+  std::swap(flipped.faces[0][1], flipped.faces[0][2]);
+  const auto f = analyze_topology(flipped);
+  CHECK(f.inconsistent_edges == 3);
+  CHECK(f.boundary_edges == 0);
+  TriangleMesh fin = closed;
+  fin.vertices.push_back({0.5, 0.5, 3.0});
+  fin.faces.push_back({0, 1, static_cast<std::uint32_t>(fin.vertices.size() - 1)});
+  const auto nm = analyze_topology(fin);
+  CHECK(nm.non_manifold_edges == 1);
+  CHECK(nm.boundary_edges == 2);
+  CHECK(surface_area_mm2(closed) == Approx(6.0));
+}
+
+TEST_CASE("sphere SDF: sign, distance and unit gradient", "[fields][sdf]") {
+  const double r = 10.0;
+  const TriangleMesh sphere = test::make_sphere(r, 64, 128);
+  SdfSettings st;
+  st.voxel_mm = 0.25;
+  SdfBuildReport rep;
+  const SdfGrid g = build_sdf(sphere, st, "sphere", &rep);
+  CHECK(rep.sign == SignMethod::FloodFill);
+  CHECK(rep.topology.closed());
+  CHECK(g.active_voxels() > 0);
+  CHECK(g.memory_bytes() > 0);
+  CHECK(g.exterior_band_mm() == Approx(0.75));
+
+  std::mt19937 rng(1234);
+  std::uniform_real_distribution<double> u(-14.0, 14.0);
+  // Faceting error of a 64x128 UV sphere is below r(1 - cos(pi/64)) ~ 0.012 mm.
+  const double facet = 0.02;
+  auto acc = g.accessor();
+  int checked = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Vec3 p{u(rng), u(rng), u(rng)};
+    const double exact = length(p) - r;
+    if (std::fabs(exact) < st.voxel_mm + facet) continue;
+    ++checked;
+    const double d = acc.sample(p);
+    INFO("p = " << p.x << " " << p.y << " " << p.z << " exact " << exact << " d " << d);
+    REQUIRE((d < 0) == (exact < 0));
+    if (std::fabs(exact) < 0.5) {
+      CHECK(d == Approx(exact).margin(0.05));
+    } else {
+      // Outside the band: |d| is the band width, sign kept.
+      CHECK(std::fabs(d) <= 0.75 + 1e-6);
+    }
+    CHECK(d == Approx(g.sample_uncached(p)).margin(1e-6));
+  }
+  CHECK(checked > 1500);
+
+  // |grad| ~ 1 within the band (one voxel in from the band edge).
+  std::uniform_real_distribution<double> shell(-0.4, 0.4);
+  std::uniform_real_distribution<double> ang(0.0, 2.0 * M_PI);
+  std::uniform_real_distribution<double> cz(-1.0, 1.0);
+  for (int i = 0; i < 500; ++i) {
+    const double z = cz(rng), a = ang(rng), s = std::sqrt(1 - z * z);
+    const Vec3 n{s * std::cos(a), s * std::sin(a), z};
+    const Vec3 p = n * (r + shell(rng));
+    const Vec3 grad = acc.gradient(p);
+    CHECK(length(grad) == Approx(1.0).margin(0.1));
+    CHECK(dot(normalized(grad), n) > 0.99);
+  }
+}
+
+TEST_CASE("batch sampling equals single sampling", "[fields][sdf]") {
+  const TriangleMesh sphere = test::make_sphere(5.0, 32, 64);
+  SdfSettings st;
+  st.voxel_mm = 0.2;
+  const SdfGrid g = build_sdf(sphere, st, "s");
+  std::vector<Vec3> pts;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-6.0, 6.0);
+  for (int i = 0; i < 20000; ++i) pts.push_back({u(rng), u(rng), u(rng)});
+  std::vector<double> batch(pts.size());
+  g.sample(pts, batch);
+  for (std::size_t i = 0; i < pts.size(); i += 97) CHECK(batch[i] == g.sample(pts[i]));
+  for (std::size_t i = 0; i < pts.size(); i += 97)
+    CHECK(batch[i] == Approx(g.sample_uncached(pts[i])).margin(1e-6));
+}
+
+TEST_CASE("benchy SDF sign agrees with ray parity", "[fields][sdf][benchy]") {
+  const TriangleMesh benchy = test::load_binary_stl(test::model_path("benchy_80k.stl").string());
+  REQUIRE(benchy.faces.size() == 80000);
+  SdfSettings st;
+  st.voxel_mm = 0.5;
+  SdfBuildReport rep;
+  const SdfGrid g = build_sdf(benchy, st, "benchy", &rep);
+  BBox3 box = benchy.bbox();
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<double> ux(box.min.x - 2, box.max.x + 2);
+  std::uniform_real_distribution<double> uy(box.min.y - 2, box.max.y + 2);
+  std::uniform_real_distribution<double> uz(box.min.z - 2, box.max.z + 2);
+  auto acc = g.accessor();
+  const test::RayParityOracle parity(benchy);
+  const test::NearSurfaceOracle near(benchy, st.voxel_mm);
+  int checked = 0, inside = 0, disagree = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Vec3 p{ux(rng), uy(rng), uz(rng)};
+    if (near.near(p)) continue;
+    ++checked;
+    const bool in_ray = parity.inside(p);
+    inside += in_ray;
+    const bool in_sdf = acc.sample(p) < 0;
+    if (in_ray != in_sdf) {
+      ++disagree;
+      UNSCOPED_INFO("disagree at " << p.x << " " << p.y << " " << p.z << " d " << acc.sample(p));
+    }
+  }
+  INFO("checked " << checked << " inside " << inside << " topology boundary "
+                  << rep.topology.boundary_edges);
+  CHECK(checked > 500);
+  CHECK(inside > 20);
+  CHECK(disagree == 0);
+}
+
+TEST_CASE("open box keeps the right sign away from the hole", "[fields][sdf]") {
+  const TriangleMesh open = box_without_top({0, 0, 0}, {10, 10, 10});
+  SdfSettings st;
+  st.voxel_mm = 0.25;
+  st.exterior_band_voxels = 4;
+  st.interior_band_voxels = 4;
+  SdfBuildReport rep;
+  const SdfGrid g = build_sdf(open, st, "cup", &rep);
+  CHECK(rep.sign == SignMethod::RayVote);
+  CHECK(rep.topology.boundary_edges == 4);
+  REQUIRE(!rep.warnings.empty());
+  CHECK(rep.warnings[0].find("cup") != std::string::npos);
+  auto acc = g.accessor();
+  // Near the walls and floor, inside and outside; distances are exact for planes.
+  CHECK(acc.sample({5, 5, 0.5}) == Approx(-0.5).margin(0.02));
+  CHECK(acc.sample({0.5, 5, 5}) == Approx(-0.5).margin(0.02));
+  CHECK(acc.sample({5, 9.3, 3}) == Approx(-0.7).margin(0.02));
+  CHECK(acc.sample({5, 5, -0.5}) == Approx(0.5).margin(0.02));
+  CHECK(acc.sample({-0.6, 5, 5}) == Approx(0.6).margin(0.02));
+  CHECK(acc.sample({10.4, 2, 2}) == Approx(0.4).margin(0.02));
+  // Far inside (beyond the band) and far outside: clamped, sign right.
+  CHECK(acc.sample({5, 5, 5}) < 0);
+  CHECK(acc.sample({5, 5, -5}) > 0);
+  CHECK(acc.sample({20, 20, 20}) > 0);
+  // Sign over a grid of points away from the hole (z < 8) and away from the walls.
+  int wrong = 0, n = 0;
+  for (double x = -1.8; x <= 11.8; x += 0.7)
+    for (double y = -1.8; y <= 11.8; y += 0.7)
+      for (double z = -1.8; z <= 8.0; z += 0.7) {
+        const bool in = x > 0 && x < 10 && y > 0 && y < 10 && z > 0;
+        const double wall = std::min({std::fabs(x), std::fabs(10 - x), std::fabs(y),
+                                      std::fabs(10 - y), std::fabs(z)});
+        if (wall < 0.3) continue;
+        ++n;
+        wrong += (acc.sample({x, y, z}) < 0) != in;
+      }
+  CHECK(n > 1000);
+  CHECK(wrong == 0);
+}
+
+TEST_CASE("filled interior gives deep distances", "[fields][sdf]") {
+  const TriangleMesh box = test::make_box({0, 0, 0}, {10, 10, 10});
+  SdfSettings st;
+  st.voxel_mm = 0.25;
+  st.fill_interior = true;
+  SdfBuildReport rep;
+  const SdfGrid g = build_sdf(box, st, "box", &rep);
+  CHECK(rep.interior_filled);
+  CHECK(g.sample({5, 5, 5}) == Approx(-5.0).margin(0.05));
+  CHECK(g.sample({3, 5, 5}) == Approx(-3.0).margin(0.05));
+  st.fill_interior = false;
+  const SdfGrid nb = build_sdf(box, st, "box", &rep);
+  CHECK(nb.sample({5, 5, 5}) == Approx(-0.75).margin(1e-6));
+  CHECK(nb.sample({30, 5, 5}) == Approx(0.75).margin(1e-6));
+}
+
+TEST_CASE("voxel budget is checked before building", "[fields][sdf]") {
+  const TriangleMesh box = test::make_box({0, 0, 0}, {20, 20, 20});
+  SdfSettings st;
+  st.voxel_mm = 0.01;  // 2400 mm² · 6 voxels / 1e-4 mm² = 1.4e8 voxels
+  VoxelBudget budget;
+  budget.max_voxels = 1'000'000;
+  try {
+    build_sdf(box, st, "big_box", nullptr, {}, budget);
+    FAIL("expected InputError");
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    INFO(msg);
+    CHECK(msg.find("big_box") != std::string::npos);
+    CHECK(msg.find("try voxel_mm") != std::string::npos);
+    // The suggestion must fit the budget.
+    const auto pos = msg.find("try voxel_mm ") + 13;
+    const double suggested = std::stod(msg.substr(pos));
+    CHECK(suggested > 0.01);
+    const auto est = estimate_sdf_cost(surface_area_mm2(box), box.bbox(), suggested, 3, 3, false);
+    CHECK(est.voxels <= budget.max_voxels);
+    st.voxel_mm = suggested;
+    SdfBuildReport rep;
+    const SdfGrid g = build_sdf(box, st, "big_box", &rep, {}, budget);
+    CHECK(g.active_voxels() <= budget.max_voxels);
+  }
+}
+
+TEST_CASE("progress can cancel a build", "[fields][sdf]") {
+  const TriangleMesh sphere = test::make_sphere(5.0, 16, 32);
+  SdfSettings st;
+  st.voxel_mm = 0.1;
+  ProgressFn stop = [](std::string_view, double) { return false; };
+  CHECK_THROWS_AS(build_sdf(sphere, st, "s", nullptr, stop), InputError);
+  CHECK_THROWS_AS(build_sdf(TriangleMesh{}, st, "empty"), InputError);
+  st.voxel_mm = 0.0;
+  CHECK_THROWS_AS(build_sdf(sphere, st, "s"), InputError);
+}
