@@ -66,9 +66,16 @@ FlatFace largest_flat_face(const TriangleMesh& mesh) {
     match->area += 0.5 * twice;
     match->weighted_centroid = match->weighted_centroid + centroid * (0.5 * twice);
   }
+  // Plates have two equal big faces: among groups within 1% of the largest, take the one
+  // facing down (-Z), so a child modelled lying flat, picture up, reads the same way on the
+  // parent's surface (its bottom goes against the surface).
+  double largest = 0.0;
+  for (const FaceGroup& g : groups) largest = std::max(largest, g.area);
   FlatFace best;
+  bool have = false;
   for (const FaceGroup& g : groups)
-    if (g.area > best.area_mm2 * (1.0 + 1e-9)) {
+    if (g.area >= 0.99 * largest && (!have || g.normal.z < best.normal.z - 1e-9)) {
+      have = true;
       best.area_mm2 = g.area;
       best.normal = g.normal;
       best.centroid = g.weighted_centroid * (1.0 / g.area);
@@ -114,12 +121,22 @@ std::optional<SurfaceHit> closest_point(const TriangleMesh& mesh, Vec3 query) {
 }
 
 Affine3 place_on_surface(const TriangleMesh& child, const SurfaceHit& hit, double embed_depth_mm,
-                         double spin_deg) {
+                         double spin_deg, Vec3 up) {
   const FlatFace face = largest_flat_face(child);
   const Vec3 surface_n = normalized(hit.normal);
   // Turn the child's flat face to look into the parent (against the surface).
   const Affine3 turn = Affine3::rotate_onto(face.normal, surface_n * -1.0);
-  const Affine3 spin = Affine3::rotate(surface_n, spin_deg * M_PI / 180.0);
+  // Then spin it about the normal so its own "up" (+Y projected into the face) points along the
+  // job's up projected onto the surface: a leaf drawn upright stays upright on a wall.
+  auto in_plane = [](Vec3 v, Vec3 n) { return v - n * dot(v, n); };
+  Vec3 child_up = in_plane({0, 1, 0}, face.normal);
+  if (length(child_up) < 1e-6) child_up = in_plane({1, 0, 0}, face.normal);
+  child_up = normalized(turn.apply_linear(child_up));
+  Vec3 target = in_plane(normalized(up), surface_n);
+  if (length(target) < 1e-6) target = in_plane({0, 1, 0}, surface_n);
+  target = normalized(target);
+  const double align = std::atan2(dot(cross(child_up, target), surface_n), dot(child_up, target));
+  const Affine3 spin = Affine3::rotate(surface_n, align + spin_deg * M_PI / 180.0);
   const Affine3 to_origin = Affine3::translate(face.centroid * -1.0);
   const Affine3 to_hit = Affine3::translate(hit.point - surface_n * embed_depth_mm);
   return to_hit * spin * turn * to_origin;

@@ -19,7 +19,8 @@ struct FlatFace {
   double area_mm2 = 0.0;
 };
 
-/// Largest flat face of `mesh`; area 0 when the mesh has no faces.
+/// Largest flat face of `mesh`; among faces within 1% of the largest area, the one whose normal
+/// points most downwards (-Z). Area 0 when the mesh has no faces.
 FlatFace largest_flat_face(const TriangleMesh& mesh);
 
 /// A point on a surface and its outward unit normal.
@@ -38,8 +39,10 @@ std::optional<SurfaceHit> closest_point(const TriangleMesh& mesh, Vec3 query);
 /// The transform that takes `child` (as given, already scaled as wanted) so that its largest
 /// flat face lies against the parent's surface at `hit`, facing the surface (child normal =
 /// −surface normal), centred on the hit point, then moved `embed_depth_mm` into the parent.
-/// `spin_deg` turns the child about the surface normal afterwards.
+/// The child is spun about the normal so that its own +Y (its picture's "up", projected into
+/// the flat face) points along `up` projected onto the surface (+Y of the job when the surface
+/// faces up or down); `spin_deg` turns it further, counter-clockwise seen from outside.
 Affine3 place_on_surface(const TriangleMesh& child, const SurfaceHit& hit, double embed_depth_mm,
-                         double spin_deg = 0.0);
+                         double spin_deg = 0.0, Vec3 up = {0, 0, 1});
 
 }  // namespace vgrade

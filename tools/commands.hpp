@@ -13,6 +13,10 @@ struct Context {
   int exit_code = 0;
 };
 
+/// `vgrade info MESH [--json]` (cmd_info.cpp).
+void add_info_command(CLI::App& app, Context& ctx);
+void add_run_command(CLI::App& app, Context& ctx);
+
 
 /// A progress display on stderr: active when stderr is a terminal or `force` is set.
 ProgressFn terminal_progress(bool force = false);

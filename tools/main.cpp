@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   app.fallthrough(false);
 
   vgrade::cli::Context ctx;
+  vgrade::cli::add_info_command(app, ctx);
+  vgrade::cli::add_run_command(app, ctx);
 
   try {
     app.parse(argc, argv);

@@ -44,3 +44,21 @@ TEST_CASE("a child placed on a face lies flat against it, sunk by the embed dept
   CHECK((box.min.z + box.max.z) / 2 == Approx(70.0));
   CHECK(box.size().x * box.size().z == Approx(1200.0));
 }
+
+TEST_CASE("a placed child keeps its picture upright on a vertical face", "[engine][placement]") {
+  const TriangleMesh wall = test::make_box({0, 0, 0}, {175, 12, 150});
+  // An L-shaped marker: a tall bar at low x, so "up" is +Y of the child.
+  TriangleMesh plate = test::make_box({0, 0, 0}, {10, 40, 1});
+  const auto hit = raycast(wall, {80, -50, 70}, {0, 1, 0});
+  REQUIRE(hit);
+  const Affine3 xf = place_on_surface(plate, *hit, 0.5);
+  // The child's +Y axis maps onto the job's +Z.
+  const Vec3 up = xf.apply_linear({0, 1, 0});
+  CHECK(up.z == Approx(1.0).margin(1e-9));
+  const BBox3 box = transformed(plate, xf).bbox();
+  CHECK(box.size().z == Approx(40.0));
+  CHECK(box.size().x == Approx(10.0));
+  // Spinning by 90° turns it on its side.
+  const BBox3 spun = transformed(plate, place_on_surface(plate, *hit, 0.5, 90.0)).bbox();
+  CHECK(spun.size().x == Approx(40.0));
+}

@@ -1,0 +1,381 @@
+#include "io/job_runner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "engine/grading.hpp"
+#include "engine/path_planner.hpp"
+#include "engine/placement.hpp"
+#include "engine/slicer.hpp"
+#include "fields/field_set.hpp"
+#include "io/atomic_file.hpp"
+#include "io/gcode_writer.hpp"
+#include "io/mesh_info.hpp"
+#include "io/mesh_reader.hpp"
+#include "io/mesh_writer.hpp"
+#include "io/run_report.hpp"
+#include "io/toolpath_preview.hpp"
+
+namespace vgrade::io {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string part_field(std::size_t i, const std::string& key = "") {
+  std::string f = "parts[" + std::to_string(i) + "]";
+  if (!key.empty()) f += "." + key;
+  return f;
+}
+
+bool boxes_overlap(const BBox3& a, const BBox3& b) {
+  return !(a.empty() || b.empty() || a.max.x < b.min.x || b.max.x < a.min.x ||
+           a.max.y < b.min.y || b.max.y < a.min.y || a.max.z < b.min.z || b.max.z < a.min.z);
+}
+
+/// Places parts in dependency order (parents and `onto` targets first).
+class Placer {
+ public:
+  Placer(const Job& job, std::vector<TriangleMesh> local_meshes,
+         std::vector<std::string>* warnings)
+      : job_(job), local_(std::move(local_meshes)), warnings_(warnings) {
+    placed_.resize(job.parts.size());
+    state_.assign(job.parts.size(), 0);
+    own_ = placed_transforms(job);
+  }
+
+  std::vector<PlacedPart> run() {
+    for (std::size_t i = 0; i < job_.parts.size(); ++i) place(i);
+    std::vector<PlacedPart> out(job_.parts.size());
+    for (std::size_t i = 0; i < job_.parts.size(); ++i) {
+      out[i].name = job_.parts[i].name;
+      out[i].role = job_.parts[i].role;
+      out[i].transform = world_[i];
+      out[i].mesh = std::move(placed_[i]);
+    }
+    return out;
+  }
+
+ private:
+  void place(std::size_t i) {
+    if (state_[i] == 2) return;
+    const Part& part = job_.parts[i];
+    if (state_[i] == 1)
+      throw InputError(job_.source.string(), part_field(i, "place.onto"),
+                       "placement cycle through part '" + part.name + "'");
+    state_[i] = 1;
+    if (world_.size() != job_.parts.size()) world_.resize(job_.parts.size());
+    Affine3 xf = own_[i];
+    if (part.place) {
+      const int onto = job_.find_part(part.place->onto);
+      if (onto < 0)
+        throw InputError(job_.source.string(), part_field(i, "place.onto"),
+                         "no part named '" + part.place->onto + "'");
+      place(static_cast<std::size_t>(onto));
+      const TriangleMesh& target = placed_[static_cast<std::size_t>(onto)];
+      // The part's own scale and rotations shape it; the placement decides where it goes.
+      const Affine3 local = own_local(i);
+      const TriangleMesh shaped = transformed(local_[i], local);
+      std::optional<SurfaceHit> hit;
+      if (part.place->point) {
+        hit = closest_point(target, *part.place->point);
+      } else if (part.place->ray_origin && part.place->ray_direction) {
+        hit = raycast(target, *part.place->ray_origin, *part.place->ray_direction);
+        if (!hit)
+          throw InputError(job_.source.string(), part_field(i, "place.ray"),
+                           "the ray misses part '" + part.place->onto + "'");
+      }
+      if (!hit)
+        throw InputError(job_.source.string(), part_field(i, "place"),
+                         "part '" + part.place->onto + "' has no surface to place onto");
+      xf = place_on_surface(shaped, *hit, part.place->embed_depth_mm) * local;
+    }
+    world_[i] = xf;
+    placed_[i] = transformed(local_[i], xf);
+    state_[i] = 2;
+  }
+
+  /// Scale and rotations of the part only (no translation, no parent).
+  Affine3 own_local(std::size_t i) const {
+    PartTransform t = job_.parts[i].transform;
+    t.translate_mm = {};
+    return t.matrix();
+  }
+
+  const Job& job_;
+  std::vector<TriangleMesh> local_;
+  std::vector<std::string>* warnings_;
+  std::vector<TriangleMesh> placed_;
+  std::vector<int> state_;
+  std::vector<Affine3> own_;
+  std::vector<Affine3> world_;
+};
+
+RegionSettings region_settings_for(const Job& job) {
+  const ProcessSettings& p = job.process;
+  RegionSettings r;
+  r.bead_width_mm = p.bead_width_mm;
+  r.perimeters = p.perimeters;
+  r.infill_density = p.infill_density;
+  r.infill_angle_deg = p.infill_angle_deg;
+  switch (p.infill_pattern) {
+    case io::InfillPattern::Lines: r.infill_pattern = vgrade::InfillPattern::Lines; break;
+    case io::InfillPattern::Grid: r.infill_pattern = vgrade::InfillPattern::Grid; break;
+    default:
+      throw InputError(job.source.string(), "process.infill_pattern",
+                       "pattern '" + std::string(to_string(p.infill_pattern)) +
+                           "' is not supported by the planner yet (use lines or grid)");
+  }
+  r.top_solid_layers = p.top_solid_layers;
+  r.bottom_solid_layers = p.bottom_solid_layers;
+  r.perimeter_speed_mm_s = p.speeds.perimeter_mm_s;
+  r.infill_speed_mm_s = p.speeds.infill_mm_s;
+  r.skin_speed_mm_s = p.speeds.skin_mm_s;
+  r.travel_speed_mm_s = job.output.gcode.travel_speed_mm_s > 0
+                            ? job.output.gcode.travel_speed_mm_s : r.travel_speed_mm_s;
+  r.min_feature_width_mm = std::min(r.min_feature_width_mm, 0.3 * r.bead_width_mm);
+  r.validate(job.source.string() + ": process");
+  return r;
+}
+
+/// Adapts a FieldSet to the grader's sampler interface: graded channel i samples job
+/// channel `map[i]`.
+class FieldSetSampler : public ChannelSampler {
+ public:
+  FieldSetSampler(const fields::FieldSet& set, std::vector<std::size_t> map)
+      : set_(set), sampler_(set), map_(std::move(map)) {}
+  void sample(std::size_t channel, std::span<const Vec3> points, int layer,
+              std::span<double> out) override {
+    set_.sample(map_[channel], points, layer, out, sampler_);
+  }
+
+ private:
+  const fields::FieldSet& set_;
+  fields::Sampler sampler_;
+  std::vector<std::size_t> map_;
+};
+
+/// Projection axes for the emboss map of a child: the face plane the child lies on.
+std::pair<Vec3, Vec3> emboss_axes(const TriangleMesh& child, Vec3 up) {
+  Vec3 n = largest_flat_face(child).normal;
+  if (length(n) == 0.0) n = {0, -1, 0};
+  up = normalized(up);
+  Vec3 u = cross(up, n);
+  if (length(u) < 1e-6) return {{1, 0, 0}, {0, 1, 0}};
+  u = normalized(u);
+  // Looking at the face from outside (against n): right = u, up = v.
+  Vec3 v = normalized(cross(n, u));
+  if (dot(v, up) < 0) v = v * -1.0;
+  // Keep a right-handed view seen from outside the part: right × up = towards the viewer (n_out).
+  if (dot(cross(u, v), n) > 0) u = u * -1.0;
+  return {u, v};
+}
+
+}  // namespace
+
+std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings) {
+  std::vector<TriangleMesh> meshes(job.parts.size());
+  for (std::size_t i = 0; i < job.parts.size(); ++i) {
+    MeshReadReport rr;
+    meshes[i] = read_mesh(job.parts[i].mesh, &rr);
+    if (warnings) {
+      for (const std::string& w : rr.warnings)
+        warnings->push_back(job.parts[i].mesh.string() + ": " + w);
+      for (const std::string& w : describe_problems(analyze_mesh(meshes[i])))
+        warnings->push_back(job.parts[i].mesh.string() + ": " + w);
+    }
+  }
+  Placer placer(job, std::move(meshes), warnings);
+  std::vector<PlacedPart> parts = placer.run();
+  // A child or settings part that misses the build part can only be a mistake.
+  const Part& build = job.build_part();
+  const int b = job.find_part(build.name);
+  const BBox3 build_box = parts[static_cast<std::size_t>(b)].mesh.bbox();
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (parts[i].role != PartRole::Child && parts[i].role != PartRole::Settings) continue;
+    if (!boxes_overlap(parts[i].mesh.bbox(), build_box))
+      throw InputError(job.source.string(), part_field(i),
+                       std::string(to_string(parts[i].role)) + " part '" + parts[i].name +
+                           "' does not touch build part '" + build.name +
+                           "' (their bounding boxes do not overlap); check its transform");
+  }
+  return parts;
+}
+
+RunSummary run_job(const Job& job, const RunOptions& options) {
+  RunSummary summary;
+  auto t0 = Clock::now();
+  std::vector<PlacedPart> parts = load_and_place_parts(job, &summary.warnings);
+  const std::size_t build_index = static_cast<std::size_t>(job.find_part(job.build_part().name));
+  const PlacedPart& build = parts[build_index];
+  summary.timings.load_s = seconds_since(t0);
+
+  // Slice.
+  t0 = Clock::now();
+  SliceOptions slice;
+  slice.layers.layer_height_mm = job.process.layer_height_mm;
+  slice.layers.first_layer_height_mm = job.process.first_layer_height_mm;
+  slice.direction = job.process.slicing_direction;
+  const LayerStack stack = slice_mesh(build.mesh, slice, options.progress);
+  if (stack.layers.empty())
+    throw InputError(job.source.string(), part_field(build_index, "mesh"),
+                     "the build part gives no layers (flat or empty mesh?)");
+  if (stack.report.open_loops_closed + stack.report.open_loops_dropped > 0)
+    summary.warnings.push_back("build part '" + build.name + "': " +
+                               std::to_string(stack.report.open_loops_closed) +
+                               " open loops closed, " +
+                               std::to_string(stack.report.open_loops_dropped) + " dropped");
+  summary.timings.slice_s = seconds_since(t0);
+
+  // Channels: every job channel; ded-esp needs `esp` even when the job grades nothing.
+  ChannelSchema schema;
+  for (const fields::ChannelSpec& c : job.channels) schema.add(c.name, c.nominal);
+  if (job.output.gcode.dialect == GcodeDialect::DedEsp && schema.index_of("esp") < 0)
+    schema.add("esp", 1.0);
+
+  // Plan.
+  t0 = Clock::now();
+  const RegionSettings region = region_settings_for(job);
+  PlanReport plan_report;
+  Toolpaths planned = plan_toolpaths(stack, region, schema, {}, &plan_report);
+  summary.segments_planned = planned.segment_count();
+  summary.timings.plan_s = seconds_since(t0);
+
+  // Fields and grading.
+  std::vector<std::size_t> graded_job_channels;
+  for (std::size_t c = 0; c < job.channels.size(); ++c)
+    if (!job.channels[c].fields.empty()) graded_job_channels.push_back(c);
+  Toolpaths graded;
+  GradeReport grade_report;
+  std::optional<fields::FieldSet> field_set;
+  if (!graded_job_channels.empty()) {
+    t0 = Clock::now();
+    std::map<std::string, const TriangleMesh*> meshes;
+    for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
+    field_set = fields::build_field_set(job.channels, meshes, job.sdf, build.name, {},
+                                        options.progress);
+    for (const std::string& w : field_set->report().warnings) summary.warnings.push_back(w);
+    summary.timings.fields_s = seconds_since(t0);
+
+    t0 = Clock::now();
+    GradeOptions go;
+    std::vector<std::size_t> map;
+    for (std::size_t c : graded_job_channels) {
+      GradedChannel gc;
+      gc.schema_index = static_cast<std::size_t>(schema.index_of(job.channels[c].name));
+      gc.tolerance = job.channels[c].tolerance;
+      gc.lead_mm = job.process.lead_mm;
+      go.channels.push_back(gc);
+      map.push_back(*field_set->find_channel(job.channels[c].name));
+    }
+    go.sample_step_mm = std::max(1e-3, 0.5 * job.sdf.voxel_mm);
+    go.min_segment_mm = job.process.min_segment_mm;
+    go.locate_tolerance_mm = std::min(1e-3, 0.01 * job.sdf.voxel_mm);
+    const fields::FieldSet& fs = *field_set;
+    graded = grade_toolpaths(
+        planned, go, [&fs, map] { return std::make_unique<FieldSetSampler>(fs, map); },
+        &grade_report, options.progress);
+    summary.timings.grade_s = seconds_since(t0);
+  } else {
+    graded = planned;
+    grade_report.segments_in = grade_report.segments_out = planned.segment_count();
+  }
+  summary.layers = graded.layers.size();
+  summary.segments_graded = graded.segment_count();
+  summary.deposition_length_mm = graded.deposition_length_mm();
+  for (const ChannelGradeStats& s : grade_report.channels)
+    summary.modulated_length_mm += s.modulated_length_mm;
+  if (!options.write_outputs) return summary;
+
+  // Render everything in memory first, then write: no partial output on failure.
+  t0 = Clock::now();
+  std::vector<std::pair<std::filesystem::path, std::string>> files;
+  const std::string base = job.name.empty() ? "job" : job.name;
+  const std::string gcode_name =
+      job.output.gcode_file.empty() ? base + ".gcode" : job.output.gcode_file;
+  files.emplace_back(gcode_name, gcode_to_string(graded, job.output.gcode));
+
+  RunReportInput ri{job, stack, planned, graded, plan_report, grade_report, summary.warnings, {}};
+  for (std::size_t c : graded_job_channels) ri.graded_channels.push_back(job.channels[c].name);
+  files.emplace_back("report.json", run_report_json(ri));
+
+  if (options.previews) {
+    // Colour previews by the first graded channel, else by path kind.
+    int colour_channel = -1;
+    if (!graded_job_channels.empty())
+      colour_channel = schema.index_of(job.channels[graded_job_channels.front()].name);
+    const std::size_t n = graded.layers.size();
+    const std::size_t count = std::min(options.max_layer_previews, n);
+    std::set<std::size_t> picks;
+    for (std::size_t k = 0; k < count; ++k)
+      picks.insert(count == 1 ? 0 : (k * (n - 1)) / (count - 1));
+    for (std::size_t layer : picks) {
+      PreviewOptions po;
+      po.channel = colour_channel;
+      char name[64];
+      std::snprintf(name, sizeof name, "previews/layer_%04zu.png", layer);
+      files.emplace_back(name, encode_png(render_layer_preview(graded, layer, po).image()));
+    }
+    if (colour_channel >= 0) {
+      // One emboss map per child part (or one along -Y when grading has no child).
+      bool any = false;
+      for (const PlacedPart& p : parts) {
+        if (p.role != PartRole::Child) continue;
+        any = true;
+        const auto [u, v] = emboss_axes(p.mesh, stack.to_machine.apply_linear({0, 0, 1}));
+        PreviewOptions po;
+        po.width_px = 1100;
+        po.height_px = 900;
+        po.title = "EMBOSS MAP: " + p.name;
+        files.emplace_back("previews/emboss_map_" + p.name + ".png",
+                           encode_png(render_emboss_map(graded, static_cast<std::size_t>(
+                                                            colour_channel),
+                                                        u, v, po).image()));
+      }
+      if (!any) {
+        PreviewOptions po;
+        po.width_px = 1100;
+        po.height_px = 900;
+        files.emplace_back("previews/emboss_map.png",
+                           encode_png(render_emboss_map(graded, static_cast<std::size_t>(
+                                                            colour_channel),
+                                                        {1, 0, 0}, {0, 0, 1}, po).image()));
+      }
+    }
+  }
+
+  std::error_code ec;
+  std::filesystem::create_directories(options.output_dir / "previews", ec);
+  if (ec)
+    throw InputError(options.output_dir.string(), "", "cannot create the output folder: " +
+                                                          ec.message());
+  for (const auto& [rel, bytes] : files) {
+    const auto path = options.output_dir / rel;
+    write_file_atomically(path, bytes);
+    summary.files.push_back(path);
+  }
+  if (options.export_meshes_dir) {
+    std::filesystem::create_directories(*options.export_meshes_dir, ec);
+    if (ec)
+      throw InputError(options.export_meshes_dir->string(), "",
+                       "cannot create the folder: " + ec.message());
+    for (const PlacedPart& p : parts) {
+      const auto path = *options.export_meshes_dir / (p.name + ".stl");
+      write_binary_stl(path, p.mesh, "vgrade part " + p.name + " (machine frame, mm)");
+      summary.files.push_back(path);
+    }
+  }
+  summary.timings.write_s = seconds_since(t0);
+  return summary;
+}
+
+}  // namespace vgrade::io

@@ -1,0 +1,63 @@
+#pragma once
+/// \file job_runner.hpp
+/// Runs a whole job: load and place the parts, slice the build part, plan its toolpaths, build
+/// the fields, grade the toolpaths and write the G-code, report.json and previews.
+///
+/// Everything is computed before the first file is written, and every file is written under a
+/// temporary name and renamed, so a failing job leaves no partial output.
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "core/progress.hpp"
+#include "core/transform.hpp"
+#include "io/job_file.hpp"
+
+namespace vgrade::io {
+
+struct RunOptions {
+  std::filesystem::path output_dir;                      ///< created if missing
+  bool previews = true;                                  ///< layer and emboss-map PNGs
+  std::size_t max_layer_previews = 12;                   ///< evenly spread over the layers
+  std::optional<std::filesystem::path> export_meshes_dir;///< placed parts as binary STL
+  bool write_outputs = true;                             ///< false: compute only (validate)
+  ProgressFn progress;
+};
+
+/// A part after loading and placement, in the job (machine) frame.
+struct PlacedPart {
+  std::string name;
+  PartRole role = PartRole::Build;
+  TriangleMesh mesh;
+  Affine3 transform;  ///< file coordinates → job frame
+};
+
+/// Stage timings in seconds (wall clock; not written to any file, so outputs stay
+/// byte-identical).
+struct RunTimings {
+  double load_s = 0, slice_s = 0, plan_s = 0, fields_s = 0, grade_s = 0, write_s = 0;
+};
+
+struct RunSummary {
+  std::size_t layers = 0;
+  std::size_t segments_planned = 0;
+  std::size_t segments_graded = 0;
+  double deposition_length_mm = 0.0;
+  double modulated_length_mm = 0.0;
+  std::vector<std::filesystem::path> files;  ///< written, in order
+  std::vector<std::string> warnings;
+  RunTimings timings;
+};
+
+/// Loads every part's mesh and places it (own transform, parent composition, placement helper).
+/// Throws InputError naming the job file and the part's JSON path.
+std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings);
+
+/// Runs `job` and writes its outputs into options.output_dir.
+RunSummary run_job(const Job& job, const RunOptions& options);
+
+}  // namespace vgrade::io

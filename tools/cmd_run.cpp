@@ -1,0 +1,83 @@
+// vgrade run: a whole job file → G-code, report.json and previews.
+#include <cstdio>
+#include <memory>
+
+#include "core/format.hpp"
+#include "core/parallel.hpp"
+#include "io/job_file.hpp"
+#include "io/job_runner.hpp"
+#include "tools/commands.hpp"
+
+namespace vgrade::cli {
+
+namespace {
+
+struct RunArgs {
+  std::string job;
+  std::string output_dir;
+  std::string export_meshes;
+  int threads = 0;
+  bool no_previews = false;
+  bool progress = false;
+  bool quiet = false;
+};
+
+void run(const RunArgs& args, Context& ctx) {
+  ThreadLimit limit(args.threads);
+  const io::Job job = io::load_job(args.job);
+  io::RunOptions options;
+  options.output_dir = args.output_dir;
+  options.previews = !args.no_previews;
+  if (!args.export_meshes.empty()) options.export_meshes_dir = args.export_meshes;
+  options.progress = terminal_progress(args.progress);
+  const io::RunSummary s = io::run_job(job, options);
+  for (const std::string& w : s.warnings) warn(w);
+  if (!args.quiet) {
+    std::string out = "vgrade run: " + job.name + ": " + std::to_string(s.layers) + " layers, " +
+                      std::to_string(s.segments_planned) + " segments planned, " +
+                      std::to_string(s.segments_graded) + " after grading, deposition ";
+    append_fixed(out, s.deposition_length_mm / 1000.0, 3);
+    out += " m, modulated ";
+    append_fixed(out, s.modulated_length_mm / 1000.0, 3);
+    out += " m\n  time: load ";
+    append_fixed(out, s.timings.load_s, 3);
+    out += " s, slice ";
+    append_fixed(out, s.timings.slice_s, 3);
+    out += " s, plan ";
+    append_fixed(out, s.timings.plan_s, 3);
+    out += " s, fields ";
+    append_fixed(out, s.timings.fields_s, 3);
+    out += " s, grade ";
+    append_fixed(out, s.timings.grade_s, 3);
+    out += " s, write ";
+    append_fixed(out, s.timings.write_s, 3);
+    out += " s\n";
+    for (const auto& f : s.files) out += "  wrote " + f.string() + "\n";
+    std::fputs(out.c_str(), stdout);
+  }
+  ctx.exit_code = 0;
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app, Context& ctx) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "run",
+      "Run a job file: slice the build part, plan its toolpaths, build the fields, grade every\n"
+      "segment and write <name>.gcode, report.json and previews/ into OUTDIR.");
+  cmd->add_option("job", args->job, "Job file (JSON, see docs/job-format.md)")->required();
+  cmd->add_option("-o,--output", args->output_dir, "Output folder (created if missing)")
+      ->required();
+  cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--export-meshes", args->export_meshes,
+                  "Also write every part as placed, machine frame, binary STL named after the "
+                  "part, into this folder");
+  cmd->add_flag("--no-previews", args->no_previews, "Do not write previews/*.png");
+  cmd->add_flag("--progress", args->progress, "Show progress even when stderr is not a terminal");
+  cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
+  cmd->callback([args, &ctx] { run(*args, ctx); });
+}
+
+}  // namespace vgrade::cli
