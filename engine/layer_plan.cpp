@@ -1,0 +1,55 @@
+#include "engine/layer_plan.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "core/error.hpp"
+#include "core/format.hpp"
+
+namespace vgrade {
+namespace {
+
+void require_positive(double value, const char* field) {
+  if (!std::isfinite(value) || value <= 0.0)
+    throw InputError("", field,
+                     "must be a positive number of millimetres, got " +
+                         (std::isfinite(value) ? format_fixed(value, 6) : std::string("non-finite")));
+}
+
+}  // namespace
+
+void validate(const LayerPlanOptions& options) {
+  require_positive(options.layer_height_mm, "--layer-height");
+  if (options.first_layer_height_mm)
+    require_positive(*options.first_layer_height_mm, "--first-layer-height");
+}
+
+std::vector<Layer> plan_layers(double z_min, double z_max, const LayerPlanOptions& options) {
+  validate(options);
+  std::vector<Layer> layers;
+  if (!(z_max > z_min)) return layers;
+  const double h = options.layer_height_mm;
+  const double h0 = options.first_layer_height_mm.value_or(h);
+  const double extent = z_max - z_min;
+  constexpr double kRoundingMm = 1e-9;
+  double count_d = 1.0;
+  if (extent > h0 + kRoundingMm) count_d += std::ceil((extent - h0 - kRoundingMm) / h);
+  if (!(count_d <= static_cast<double>(options.max_layers)))
+    throw InputError("", "--layer-height",
+                     "would need " + format_fixed(count_d, 0) + " layers for an extent of " +
+                         format_fixed(extent, 3) + " mm (limit " +
+                         std::to_string(options.max_layers) + ")");
+  const auto count = static_cast<std::size_t>(count_d);
+  layers.resize(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    Layer& layer = layers[i];
+    layer.index = static_cast<int>(i);
+    // Computed from the index, not accumulated, so heights carry no summed rounding error.
+    layer.z_bottom = i == 0 ? z_min : z_min + h0 + static_cast<double>(i - 1) * h;
+    layer.z_top = i == 0 ? z_min + h0 : z_min + h0 + static_cast<double>(i) * h;
+    layer.z_slice = 0.5 * (layer.z_bottom + layer.z_top);
+  }
+  return layers;
+}
+
+}  // namespace vgrade
