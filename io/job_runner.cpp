@@ -164,19 +164,22 @@ class FieldSetSampler : public ChannelSampler {
   std::vector<std::size_t> map_;
 };
 
-/// Projection axes for the emboss map of a child: the face plane the child lies on.
-std::pair<Vec3, Vec3> emboss_axes(const TriangleMesh& child, Vec3 up) {
+/// Projection axes for the emboss map of a child: the plane of the child's flat face, seen
+/// from outside the build part (right × up points at the viewer), with `up` kept upright.
+std::pair<Vec3, Vec3> emboss_axes(const TriangleMesh& child, const BBox3& build_box, Vec3 up) {
   Vec3 n = largest_flat_face(child).normal;
   if (length(n) == 0.0) n = {0, -1, 0};
+  const BBox3 cb = child.bbox();
+  const Vec3 child_centre = (cb.min + cb.max) * 0.5;
+  const Vec3 build_centre = (build_box.min + build_box.max) * 0.5;
+  if (dot(n, child_centre - build_centre) < 0) n = n * -1.0;  // outward, towards the viewer
   up = normalized(up);
   Vec3 u = cross(up, n);
   if (length(u) < 1e-6) return {{1, 0, 0}, {0, 1, 0}};
   u = normalized(u);
-  // Looking at the face from outside (against n): right = u, up = v.
   Vec3 v = normalized(cross(n, u));
   if (dot(v, up) < 0) v = v * -1.0;
-  // Keep a right-handed view seen from outside the part: right × up = towards the viewer (n_out).
-  if (dot(cross(u, v), n) > 0) u = u * -1.0;
+  if (dot(cross(u, v), n) < 0) u = u * -1.0;
   return {u, v};
 }
 
@@ -331,7 +334,8 @@ RunSummary run_job(const Job& job, const RunOptions& options) {
       for (const PlacedPart& p : parts) {
         if (p.role != PartRole::Child) continue;
         any = true;
-        const auto [u, v] = emboss_axes(p.mesh, stack.to_machine.apply_linear({0, 0, 1}));
+        const auto [u, v] =
+            emboss_axes(p.mesh, build.mesh.bbox(), stack.to_machine.apply_linear({0, 0, 1}));
         PreviewOptions po;
         po.width_px = 1100;
         po.height_px = 900;
