@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
-cmake --preset release -DVGRADE_BUILD_TESTS=OFF -DVGRADE_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --preset release >/dev/null
 cmake --build --preset release -j "$(nproc)" --target vgrade
 ./build/release/tools/vgrade run examples/emboss-wall/job.json -o out/emboss-wall "$@"
 echo "open out/emboss-wall/previews/emboss_map_leaf.png to see the leaf on the wall's face"
