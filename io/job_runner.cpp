@@ -214,11 +214,14 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
   return parts;
 }
 
-RunSummary run_job(const Job& job, const RunOptions& options) {
-  RunSummary summary;
+JobResult compute_job(const Job& job, const ProgressFn& progress) {
+  JobResult result;
+  RunSummary& summary = result.summary;
   auto t0 = Clock::now();
-  std::vector<PlacedPart> parts = load_and_place_parts(job, &summary.warnings);
+  result.parts = load_and_place_parts(job, &summary.warnings);
+  std::vector<PlacedPart>& parts = result.parts;
   const std::size_t build_index = static_cast<std::size_t>(job.find_part(job.build_part().name));
+  result.build_index = build_index;
   const PlacedPart& build = parts[build_index];
   summary.timings.load_s = seconds_since(t0);
 
@@ -228,7 +231,8 @@ RunSummary run_job(const Job& job, const RunOptions& options) {
   slice.layers.layer_height_mm = job.process.layer_height_mm;
   slice.layers.first_layer_height_mm = job.process.first_layer_height_mm;
   slice.direction = job.process.slicing_direction;
-  const LayerStack stack = slice_mesh(build.mesh, slice, options.progress);
+  result.stack = slice_mesh(build.mesh, slice, progress);
+  const LayerStack& stack = result.stack;
   if (stack.layers.empty())
     throw InputError(job.source.string(), part_field(build_index, "mesh"),
                      "the build part gives no layers (flat or empty mesh?)");
@@ -248,8 +252,9 @@ RunSummary run_job(const Job& job, const RunOptions& options) {
   // Plan.
   t0 = Clock::now();
   const RegionSettings region = region_settings_for(job);
-  PlanReport plan_report;
-  Toolpaths planned = plan_toolpaths(stack, region, schema, {}, &plan_report);
+  PlanReport& plan_report = result.plan;
+  result.planned = plan_toolpaths(stack, region, schema, {}, &plan_report);
+  const Toolpaths& planned = result.planned;
   summary.segments_planned = planned.segment_count();
   summary.timings.plan_s = seconds_since(t0);
 
@@ -257,15 +262,15 @@ RunSummary run_job(const Job& job, const RunOptions& options) {
   std::vector<std::size_t> graded_job_channels;
   for (std::size_t c = 0; c < job.channels.size(); ++c)
     if (!job.channels[c].fields.empty()) graded_job_channels.push_back(c);
-  Toolpaths graded;
-  GradeReport grade_report;
+  Toolpaths& graded = result.graded;
+  GradeReport& grade_report = result.grade;
   std::optional<fields::FieldSet> field_set;
   if (!graded_job_channels.empty()) {
     t0 = Clock::now();
     std::map<std::string, const TriangleMesh*> meshes;
     for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
     field_set = fields::build_field_set(job.channels, meshes, job.sdf, build.name, {},
-                                        options.progress);
+                                        progress);
     for (const std::string& w : field_set->report().warnings) summary.warnings.push_back(w);
     summary.timings.fields_s = seconds_since(t0);
 
@@ -286,7 +291,7 @@ RunSummary run_job(const Job& job, const RunOptions& options) {
     const fields::FieldSet& fs = *field_set;
     graded = grade_toolpaths(
         planned, go, [&fs, map] { return std::make_unique<FieldSetSampler>(fs, map); },
-        &grade_report, options.progress);
+        &grade_report, progress);
     summary.timings.grade_s = seconds_since(t0);
   } else {
     graded = planned;
@@ -297,25 +302,34 @@ RunSummary run_job(const Job& job, const RunOptions& options) {
   summary.deposition_length_mm = graded.deposition_length_mm();
   for (const ChannelGradeStats& s : grade_report.channels)
     summary.modulated_length_mm += s.modulated_length_mm;
-  if (!options.write_outputs) return summary;
+  for (std::size_t c : graded_job_channels) result.graded_channels.push_back(job.channels[c].name);
+  return result;
+}
 
+void write_job_outputs(const Job& job, JobResult& result, const RunOptions& options) {
+  RunSummary& summary = result.summary;
+  const std::vector<PlacedPart>& parts = result.parts;
+  const PlacedPart& build = parts[result.build_index];
+  const LayerStack& stack = result.stack;
+  const Toolpaths& graded = result.graded;
+  const ChannelSchema& schema = graded.channels;
   // Render everything in memory first, then write: no partial output on failure.
-  t0 = Clock::now();
+  auto t0 = Clock::now();
   std::vector<std::pair<std::filesystem::path, std::string>> files;
   const std::string base = job.name.empty() ? "job" : job.name;
   const std::string gcode_name =
       job.output.gcode_file.empty() ? base + ".gcode" : job.output.gcode_file;
   files.emplace_back(gcode_name, gcode_to_string(graded, job.output.gcode));
 
-  RunReportInput ri{job, stack, planned, graded, plan_report, grade_report, summary.warnings, {}};
-  for (std::size_t c : graded_job_channels) ri.graded_channels.push_back(job.channels[c].name);
+  RunReportInput ri{job,         stack,        result.planned,   graded,
+                    result.plan, result.grade, summary.warnings, result.graded_channels};
   files.emplace_back("report.json", run_report_json(ri));
 
   if (options.previews) {
     // Colour previews by the first graded channel, else by path kind.
     int colour_channel = -1;
-    if (!graded_job_channels.empty())
-      colour_channel = schema.index_of(job.channels[graded_job_channels.front()].name);
+    if (!result.graded_channels.empty())
+      colour_channel = schema.index_of(result.graded_channels.front());
     const std::size_t n = graded.layers.size();
     const std::size_t count = std::min(options.max_layer_previews, n);
     std::set<std::size_t> picks;
@@ -379,7 +393,12 @@ RunSummary run_job(const Job& job, const RunOptions& options) {
     }
   }
   summary.timings.write_s = seconds_since(t0);
-  return summary;
+}
+
+RunSummary run_job(const Job& job, const RunOptions& options) {
+  JobResult result = compute_job(job, options.progress);
+  if (options.write_outputs) write_job_outputs(job, result, options);
+  return result.summary;
 }
 
 }  // namespace vgrade::io

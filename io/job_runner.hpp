@@ -15,6 +15,10 @@
 #include "core/mesh.hpp"
 #include "core/progress.hpp"
 #include "core/transform.hpp"
+#include "engine/grading.hpp"
+#include "engine/layer_stack.hpp"
+#include "engine/path_planner.hpp"
+#include "engine/toolpath.hpp"
 #include "io/job_file.hpp"
 
 namespace vgrade::io {
@@ -52,6 +56,25 @@ struct RunSummary {
   std::vector<std::string> warnings;
   RunTimings timings;
 };
+
+/// Everything a job computes, before anything is written.
+struct JobResult {
+  std::vector<PlacedPart> parts;  ///< job order
+  std::size_t build_index = 0;
+  LayerStack stack;               ///< the build part's layers
+  Toolpaths planned;              ///< ungraded (nominal values)
+  Toolpaths graded;
+  PlanReport plan;
+  GradeReport grade;
+  std::vector<std::string> graded_channels;  ///< names, in GradeReport::channels order
+  RunSummary summary;
+};
+
+/// Runs the pure part of a job (load, place, slice, plan, fields, grade). Writes nothing.
+JobResult compute_job(const Job& job, const ProgressFn& progress = {});
+
+/// Writes G-code, report.json, previews (and placed meshes) of a computed job.
+void write_job_outputs(const Job& job, JobResult& result, const RunOptions& options);
 
 /// Loads every part's mesh and places it (own transform, parent composition, placement helper).
 /// Throws InputError naming the job file and the part's JSON path.
