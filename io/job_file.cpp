@@ -631,9 +631,13 @@ OutputSettings parse_output(const Context& ctx, const Json& j, const std::string
 
 fields::SdfSettings parse_sdf(const Context& ctx, const Json& j) {
   ObjectReader r(ctx, j, "fields",
-                 {"voxel_mm", "exterior_band_voxels", "interior_band_voxels", "fill_interior"});
+                 {"voxel_mm", "band_voxels", "exterior_band_voxels", "interior_band_voxels",
+                  "fill_interior"});
   fields::SdfSettings s;
   s.voxel_mm = r.number("voxel_mm", s.voxel_mm, Range::closed(0.001, 100));
+  // band_voxels sets both half-widths; the specific keys override it.
+  const double band = r.number("band_voxels", s.exterior_band_voxels, Range::closed(1, 1000));
+  if (r.has("band_voxels")) s.exterior_band_voxels = s.interior_band_voxels = band;
   s.exterior_band_voxels = r.number("exterior_band_voxels", s.exterior_band_voxels, Range::closed(1, 1000));
   s.interior_band_voxels = r.number("interior_band_voxels", s.interior_band_voxels, Range::closed(1, 1000));
   s.fill_interior = r.boolean("fill_interior", s.fill_interior);

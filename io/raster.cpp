@@ -200,8 +200,17 @@ void Canvas::blend_coverage(const std::vector<float>& coverage, int x0, int y0, 
 }
 
 void Canvas::draw_line(Vec2 a, Vec2 b, double width_px, Rgb color) {
-  const std::array<Vec2, 2> pts{a, b};
-  draw_polyline(pts, width_px, color, false);
+  // One segment cannot overlap itself, so it blends directly (no coverage buffer; previews
+  // draw one call per toolpath segment).
+  if (!(width_px > 0)) return;
+  const double half = 0.5 * width_px;
+  const std::array<Vec2, 2> ends{a, b};
+  const PixelBox box = box_of(ends, half + 1.0, width(), height());
+  for (int y = box.y0; y < box.y1; ++y)
+    for (int x = box.x0; x < box.x1; ++x) {
+      const double d = distance_to_segment({x + 0.5, y + 0.5}, a, b);
+      blend_pixel(x, y, color, std::clamp(half + 0.5 - d, 0.0, 1.0));
+    }
 }
 
 void Canvas::draw_polyline(std::span<const Vec2> points, double width_px, Rgb color, bool closed) {
@@ -237,8 +246,10 @@ void Canvas::fill_polygon(std::span<const Polygon> rings, Rgb color) {
         if (n < 3) continue;
         for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
           const Vec2 p = ring[j], q = ring[i];
-          if ((p.y <= yc) != (q.y <= yc))  // half-open: each vertex counted once
-            xs.push_back(p.x + (yc - p.y) * (q.x - p.x) / (q.y - p.y));
+          if ((p.y <= yc) != (q.y <= yc)) {  // half-open: each vertex counted once
+            const double x = p.x + (yc - p.y) * (q.x - p.x) / (q.y - p.y);
+            if (std::isfinite(x)) xs.push_back(x);
+          }
         }
       }
       std::sort(xs.begin(), xs.end());

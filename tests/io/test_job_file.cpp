@@ -391,3 +391,17 @@ TEST_CASE("The example in docs/job-format.md parses against examples/emboss-wall
   CHECK(std::get<fields::RegionField>(job.channels[0].fields.at(0).kind).value == 1.5);
   CHECK(job.output.gcode.dialect == io::GcodeDialect::DedEsp);
 }
+
+TEST_CASE("fields.band_voxels sets both bands unless one is given", "[io][job]") {
+  JobFolder folder;
+  Json j = emboss_job();
+  j["fields"] = {{"voxel_mm", 0.5}, {"band_voxels", 5}, {"interior_band_voxels", 2}};
+  const io::Job job = folder.parse(j);
+  CHECK(job.sdf.voxel_mm == 0.5);
+  CHECK(job.sdf.exterior_band_voxels == 5.0);
+  CHECK(job.sdf.interior_band_voxels == 2.0);
+  j["fields"] = {{"band_voxels", 0.5}};
+  std::string field;
+  message_of([&] { folder.parse(j); }, &field);
+  CHECK(field == "fields.band_voxels");
+}

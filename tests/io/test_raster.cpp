@@ -78,6 +78,14 @@ TEST_CASE("Polygon fill: exact area with anti-aliased edges, holes stay empty", 
   CHECK(h.pixel(32, 32) == kWhite);
   CHECK(h.pixel(12, 32) == kBlack);
   CHECK(ink(h) == Approx(48.0 * 48.0 - 16.0 * 16.0).margin(1.0));
+
+  // Degenerate input draws nothing and does not crash: NaN vertices, rings off the canvas.
+  io::Canvas n(16, 16, kWhite);
+  const std::vector<Polygon> bad = {{{2, 2}, {std::nan(""), 9}, {9, 9}},
+                                    {{-1e9, -1e9}, {-1e9 + 1, -1e9}, {-1e9, -1e9 + 1}}};
+  n.fill_polygon(bad, kBlack);
+  n.draw_line({std::nan(""), 0}, {5, 5}, 2.0, kBlack);
+  CHECK(ink(n) < 50.0);
 }
 
 TEST_CASE("View maps millimetres onto pixels with y up", "[io][raster]") {
