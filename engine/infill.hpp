@@ -1,0 +1,40 @@
+#pragma once
+/// \file infill.hpp
+/// Raster infill: parallel lines at a fixed spacing and angle clipped exactly to an area by a
+/// scanline, optionally joined into zig-zags along the area's boundary; and the top/bottom skin
+/// areas of a layer from its neighbours' infill areas. Millimetres, degrees from +X (CCW).
+
+#include <span>
+#include <vector>
+
+#include "core/geometry.hpp"
+
+namespace vgrade {
+
+/// Options for fill_lines.
+struct LineFillOptions {
+  double spacing_mm = 2.25;       ///< centre-to-centre distance between raster lines (> 0)
+  double angle_deg = 45.0;        ///< raster direction from +X, counter-clockwise
+  bool zigzag = true;             ///< connect neighbouring lines along the boundary
+  double max_connection_mm = 0.0; ///< longest boundary connector; 0 = 3 × spacing
+  double min_length_mm = 0.0;     ///< shorter resulting polylines are dropped
+};
+
+/// Raster lines inside `area`. Lines sit at (k + 1/2) · spacing from the origin across the
+/// raster direction (k integer), so they line up from layer to layer. Deterministic order:
+/// across the raster direction, then along it.
+std::vector<Polyline> fill_lines(const ExPolygons& area, const LineFillOptions& options);
+
+/// Line spacing for a fill ratio: bead / density for one direction, 2 · bead / density for each
+/// of the two grid directions. Density must be in (0, 1].
+double infill_spacing_mm(double bead_width_mm, double density, bool grid);
+
+/// Skin of one layer: the part of `infill_area` not covered by every one of `above` (top skin)
+/// or not covered by every one of `below` (bottom skin). Missing neighbours (fewer spans than
+/// the solid layer count) mean the surface is exposed there: pass `above_complete = false`
+/// and the whole infill area becomes skin.
+ExPolygons skin_area(const ExPolygons& infill_area, std::span<const ExPolygons* const> above,
+                     bool above_complete, std::span<const ExPolygons* const> below,
+                     bool below_complete);
+
+}  // namespace vgrade

@@ -1,0 +1,266 @@
+#include "engine/path_planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.hpp"
+#include "engine/infill.hpp"
+#include "engine/path_order.hpp"
+#include "engine/perimeters.hpp"
+#include "engine/polygon_ops.hpp"
+#include "engine/skeleton.hpp"
+
+namespace vgrade {
+namespace {
+
+struct IslandGeometry {
+  Perimeters perimeters;
+  std::vector<SkeletonBead> beads;
+};
+
+struct LayerGeometry {
+  std::vector<IslandGeometry> islands;
+  ExPolygons infill_area;  // all islands' infill areas (disjoint)
+};
+
+LayerGeometry plan_geometry(const Layer& layer, const RegionSettings& s) {
+  LayerGeometry g;
+  PerimeterOptions po;
+  po.bead_width_mm = s.bead_width_mm;
+  po.perimeters = s.perimeters;
+  po.split_thin = s.skeleton;
+  po.min_area_mm2 = s.min_area_mm2;
+  SkeletonOptions so;
+  so.bead_width_mm = s.bead_width_mm;
+  so.min_width_mm = s.min_feature_width_mm;
+  so.max_beads = 2 * std::max(s.perimeters, 1);
+  so.min_length_mm = s.min_path_length_mm;
+  for (const ExPolygon& island : layer.polygons) {
+    if (area(island) < s.min_area_mm2) continue;
+    IslandGeometry ig;
+    ig.perimeters = make_perimeters(ExPolygons{island}, po);
+    if (!ig.perimeters.thin_area.empty())
+      ig.beads = make_skeleton_beads(ig.perimeters.thin_area, so);
+    g.infill_area.insert(g.infill_area.end(), ig.perimeters.infill_area.begin(),
+                         ig.perimeters.infill_area.end());
+    g.islands.push_back(std::move(ig));
+  }
+  return g;
+}
+
+struct LayerEmitter {
+  LayerToolpaths& out;
+  const RegionSettings& s;
+  std::span<const float> nominal;
+  bool travel = true;
+  PlanReport& report;
+  Vec2 position{};
+  bool has_position = false;
+
+  void emit(const OrderablePath& p, PathKind kind, double speed) {
+    if (travel && has_position && !(position == p.points.front())) {
+      const Vec2 hop[2] = {position, p.points.front()};
+      if (out.add_path(PathKind::Travel, false, hop, 0.0f, static_cast<float>(s.travel_speed_mm_s),
+                       nominal) >= 0)
+        ++report.travel_paths;
+    }
+    const int index = out.add_path(kind, p.closed, p.points, static_cast<float>(s.bead_width_mm),
+                                   static_cast<float>(speed), nominal);
+    if (index < 0) return;
+    const Path& path = out.paths[static_cast<std::size_t>(index)];
+    if (p.width_mm.size() == p.points.size() &&
+        path.count == p.points.size() + (p.closed ? 1u : 0u)) {
+      for (std::size_t k = 0; k < path.count; ++k)
+        out.width_mm[path.first + k] = static_cast<float>(p.width_mm[k % p.points.size()]);
+    }
+    position = p.closed ? p.points.front() : p.points.back();
+    has_position = true;
+  }
+
+  void emit_group(std::vector<OrderablePath> group, PathKind kind, double speed) {
+    Vec2 at = position;
+    for (const OrderablePath& p : order_nearest_neighbour(std::move(group), at)) emit(p, kind, speed);
+  }
+};
+
+std::vector<OrderablePath> as_open(std::vector<Polyline> lines, double min_length_mm,
+                                   std::size_t& dropped) {
+  std::vector<OrderablePath> out;
+  for (Polyline& l : lines) {
+    if (polyline_length(l) < min_length_mm) {
+      ++dropped;
+      continue;
+    }
+    out.push_back({std::move(l), {}, false});
+  }
+  return out;
+}
+
+std::vector<Polyline> raster(const ExPolygons& area, double spacing, double angle_deg,
+                             bool grid, const RegionSettings& s) {
+  LineFillOptions lo;
+  lo.spacing_mm = spacing;
+  lo.angle_deg = angle_deg;
+  lo.zigzag = s.zigzag;
+  std::vector<Polyline> lines = fill_lines(area, lo);
+  if (grid) {
+    lo.angle_deg = angle_deg + 90.0;
+    std::vector<Polyline> second = fill_lines(area, lo);
+    lines.insert(lines.end(), std::make_move_iterator(second.begin()),
+                 std::make_move_iterator(second.end()));
+  }
+  return lines;
+}
+
+void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeometry>& geometry,
+                const RegionSettings& s, const std::vector<float>& nominal, Vec2 start,
+                const PlanOptions& options, LayerToolpaths& out, PlanReport& report) {
+  out.index = layer.index;
+  out.z_mm = layer.z_top;
+  out.height_mm = layer.height();
+  out.channel_count = nominal.size();
+  const LayerGeometry& g = geometry[li];
+  const std::size_t n_layers = geometry.size();
+
+  std::vector<const ExPolygons*> above, below;
+  const auto top = static_cast<std::size_t>(s.top_solid_layers);
+  const auto bottom = static_cast<std::size_t>(s.bottom_solid_layers);
+  for (std::size_t k = 1; k <= top && li + k < n_layers; ++k)
+    above.push_back(&geometry[li + k].infill_area);
+  for (std::size_t k = 1; k <= bottom && k <= li; ++k)
+    below.push_back(&geometry[li - k].infill_area);
+  const bool above_complete = li + top < n_layers;
+  const bool below_complete = li >= bottom;
+
+  const bool odd = (layer.index % 2) != 0;
+  const double skin_angle = s.infill_angle_deg + (odd ? 90.0 : 0.0);
+  const double infill_angle = s.infill_angle_deg + (s.alternate_angle && odd ? 90.0 : 0.0);
+  const bool grid = s.infill_pattern == InfillPattern::Grid;
+
+  LayerEmitter em{out, s, nominal, options.travel, report, start, false};
+  std::vector<bool> done(g.islands.size(), false);
+  bool any_skin = false;
+  for (std::size_t step = 0; step < g.islands.size(); ++step) {
+    // Next island: the one with a loop, bead or infill vertex nearest the current position.
+    std::size_t next = g.islands.size();
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < g.islands.size(); ++i) {
+      if (done[i]) continue;
+      const IslandGeometry& ig = g.islands[i];
+      auto consider = [&](std::span<const Vec2> pts) {
+        for (const Vec2& p : pts) {
+          const double d = length(p - em.position);
+          if (d < best) {
+            best = d;
+            next = i;
+          }
+        }
+      };
+      for (const PerimeterLoop& l : ig.perimeters.loops)
+        if (l.level == 0 && !l.hole) consider(l.ring);
+      for (const SkeletonBead& b : ig.beads) consider(b.points);
+      for (const ExPolygon& p : ig.perimeters.infill_area) consider(p.contour);
+      if (next == g.islands.size()) next = i;
+    }
+    done[next] = true;
+    const IslandGeometry& ig = g.islands[next];
+
+    // Perimeters by level: insets from the innermost out, the outer loop first or last.
+    std::vector<int> levels;
+    for (int lv = std::max(s.perimeters, 0) - 1; lv >= 1; --lv) levels.push_back(lv);
+    if (s.outer_perimeter_first) levels.insert(levels.begin(), 0); else levels.push_back(0);
+    for (int lv : levels) {
+      std::vector<OrderablePath> group;
+      for (const PerimeterLoop& l : ig.perimeters.loops)
+        if (l.level == lv) group.push_back({l.ring, {}, true});
+      const std::size_t n = group.size();
+      em.emit_group(std::move(group), lv == 0 ? PathKind::OuterPerimeter : PathKind::Inset,
+                    s.perimeter_speed_mm_s);
+      (lv == 0 ? report.outer_loops : report.inset_loops) += n;
+    }
+    if (!ig.perimeters.thin_area.empty()) report.thin_regions += ig.perimeters.thin_area.size();
+
+    std::vector<OrderablePath> beads;
+    for (const SkeletonBead& b : ig.beads) beads.push_back({b.points, b.width_mm, b.closed});
+    report.skeleton_paths += beads.size();
+    em.emit_group(std::move(beads), PathKind::Skeleton, s.perimeter_speed_mm_s);
+
+    const ExPolygons& infill = ig.perimeters.infill_area;
+    if (infill.empty()) continue;
+    ExPolygons skin = skin_area(infill, above, above_complete, below, below_complete);
+    std::erase_if(skin, [&](const ExPolygon& p) { return area(p) < s.min_area_mm2; });
+    const ExPolygons sparse = skin.empty() ? infill : difference_ex(infill, skin);
+    if (!skin.empty()) {
+      any_skin = true;
+      auto paths = as_open(raster(skin, s.bead_width_mm, skin_angle, false, s),
+                           s.min_path_length_mm, report.dropped_paths);
+      report.skin_paths += paths.size();
+      em.emit_group(std::move(paths), PathKind::Skin, s.skin_speed_mm_s);
+    }
+    if (s.infill_density > 0.0 && !sparse.empty()) {
+      const double spacing = infill_spacing_mm(s.bead_width_mm, s.infill_density, grid);
+      auto paths = as_open(raster(sparse, spacing, infill_angle, grid, s), s.min_path_length_mm,
+                           report.dropped_paths);
+      report.infill_paths += paths.size();
+      em.emit_group(std::move(paths), PathKind::Infill, s.infill_speed_mm_s);
+    }
+  }
+  if (any_skin) ++report.skin_layers;
+}
+
+}  // namespace
+
+Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings,
+                         const ChannelSchema& channels, const PlanOptions& options,
+                         PlanReport* report) {
+  settings.validate();
+  if (channels.names.size() != channels.nominal.size())
+    throw InternalError("plan_toolpaths: channel schema names and nominal values differ in size");
+  Toolpaths result;
+  result.channels = channels;
+  result.to_machine = stack.to_machine;
+  const std::size_t n = stack.layers.size();
+  result.layers.resize(n);
+
+  std::vector<float> nominal;
+  for (double v : channels.nominal) nominal.push_back(static_cast<float>(v));
+  Vec2 start{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  for (const Layer& l : stack.layers)
+    for (const ExPolygon& p : l.polygons)
+      for (const Vec2& v : p.contour) start = {std::min(start.x, v.x), std::min(start.y, v.y)};
+  if (!std::isfinite(start.x)) start = {};
+
+  // Skins need their neighbours' infill areas: all geometry first, then paths.
+  std::vector<LayerGeometry> geometry(n);
+  for_each_index(
+      n, [&](std::size_t i) { geometry[i] = plan_geometry(stack.layers[i], settings); },
+      options.policy);
+  std::vector<PlanReport> reports(n);
+  for_each_index(
+      n,
+      [&](std::size_t i) {
+        plan_layer(stack.layers[i], i, geometry, settings, nominal, start, options,
+                   result.layers[i], reports[i]);
+      },
+      options.policy);
+  if (report) {
+    PlanReport total;
+    total.layers = n;
+    for (const PlanReport& r : reports) {
+      total.outer_loops += r.outer_loops;
+      total.inset_loops += r.inset_loops;
+      total.thin_regions += r.thin_regions;
+      total.skeleton_paths += r.skeleton_paths;
+      total.skin_paths += r.skin_paths;
+      total.infill_paths += r.infill_paths;
+      total.travel_paths += r.travel_paths;
+      total.skin_layers += r.skin_layers;
+      total.dropped_paths += r.dropped_paths;
+    }
+    *report = total;
+  }
+  return result;
+}
+
+}  // namespace vgrade

@@ -1,0 +1,47 @@
+#pragma once
+/// \file path_planner.hpp
+/// The planning step: LayerStack → Toolpaths. Per layer and island: perimeter loops, thin-wall
+/// (skeleton) beads, top/bottom skin and sparse infill, ordered nearest-neighbour and joined by
+/// travel moves. Every segment carries the region's width and speed and the channels' nominal
+/// values. Layers are planned in parallel; the result is identical at any thread count.
+
+#include <cstddef>
+
+#include "core/geometry.hpp"
+#include "core/parallel.hpp"
+#include "engine/layer_stack.hpp"
+#include "engine/region_settings.hpp"
+#include "engine/toolpath.hpp"
+
+namespace vgrade {
+
+/// Options of plan_toolpaths beyond the region's settings.
+struct PlanOptions {
+  ExecutionPolicy policy = ExecutionPolicy::Par;
+  /// Emit PathKind::Travel paths between consecutive deposition paths of a layer. The move into
+  /// a layer's first path is left to the machine-code writer.
+  bool travel = true;
+};
+
+/// What planning produced, summed over all layers.
+struct PlanReport {
+  std::size_t layers = 0;
+  std::size_t outer_loops = 0;
+  std::size_t inset_loops = 0;
+  std::size_t thin_regions = 0;    ///< parts too narrow for closed loops
+  std::size_t skeleton_paths = 0;
+  std::size_t skin_paths = 0;
+  std::size_t infill_paths = 0;
+  std::size_t travel_paths = 0;
+  std::size_t skin_layers = 0;     ///< layers with any skin
+  std::size_t dropped_paths = 0;   ///< deposition paths shorter than min_path_length_mm
+};
+
+/// Plans every layer of `stack` with `settings` (validated; InputError for bad values).
+/// The result's channel schema is `channels`; every segment gets their nominal values.
+/// Each layer's paths start from the stack's lower-left XY corner.
+Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings,
+                         const ChannelSchema& channels, const PlanOptions& options = {},
+                         PlanReport* report = nullptr);
+
+}  // namespace vgrade

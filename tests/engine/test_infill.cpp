@@ -1,0 +1,163 @@
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "engine/infill.hpp"
+#include "engine/skeleton.hpp"
+
+using namespace vgrade;
+
+namespace {
+
+Polygon rect(double x0, double y0, double x1, double y1) {
+  return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+}
+Polygon reversed(Polygon p) {
+  std::reverse(p.begin(), p.end());
+  return p;
+}
+
+double total_length(const std::vector<Polyline>& lines) {
+  double l = 0.0;
+  for (const Polyline& p : lines) l += polyline_length(p);
+  return l;
+}
+
+bool inside(const ExPolygon& poly, Vec2 p, double eps = 1e-7) {
+  // Points on the boundary count as inside: test a tiny neighbourhood.
+  auto in = [&](Vec2 q) {
+    bool r = false;
+    auto ring = [&](const Polygon& pts) {
+      for (std::size_t i = 0, j = pts.size() - 1; i < pts.size(); j = i++)
+        if ((pts[i].y > q.y) != (pts[j].y > q.y) &&
+            q.x < pts[j].x + (q.y - pts[j].y) * (pts[i].x - pts[j].x) / (pts[i].y - pts[j].y))
+          r = !r;
+    };
+    ring(poly.contour);
+    for (const Polygon& h : poly.holes) ring(h);
+    return r;
+  };
+  for (double dx : {0.0, eps, -eps})
+    for (double dy : {0.0, eps, -eps})
+      if (in(p + Vec2{dx, dy})) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("axis-aligned raster of a square: exact count, spacing and length", "[engine][infill]") {
+  const ExPolygons square{{rect(0, 0, 20, 20), {}}};
+  LineFillOptions opt;
+  opt.spacing_mm = 1.0;
+  opt.angle_deg = 0.0;
+  opt.zigzag = false;
+  const auto lines = fill_lines(square, opt);
+  REQUIRE(lines.size() == 20);
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    REQUIRE(lines[k].size() == 2);
+    CHECK(lines[k][0].y == Approx(k + 0.5));
+    CHECK(lines[k][1].y == Approx(k + 0.5));
+    CHECK(polyline_length(lines[k]) == Approx(20.0));
+  }
+}
+
+TEST_CASE("raster length is area / spacing at any angle, lines one spacing apart",
+          "[engine][infill]") {
+  const ExPolygons shape{{rect(-13, -7, 27, 21), {reversed(rect(0, 0, 8, 5))}}};
+  const double a = area(shape);
+  for (double angle : {0.0, 30.0, 45.0, 90.0, 117.0}) {
+    LineFillOptions opt;
+    opt.spacing_mm = 0.9;
+    opt.angle_deg = angle;
+    opt.zigzag = false;
+    const auto lines = fill_lines(shape, opt);
+    // Each line stands for a strip one spacing wide; the boundary costs at most a strip per side.
+    CHECK(total_length(lines) == Approx(a / opt.spacing_mm).epsilon(0.03));
+    const double t = angle * std::numbers::pi / 180.0;
+    const Vec2 across{-std::sin(t), std::cos(t)};
+    for (const Polyline& l : lines) {
+      const double c = dot(l.front(), across) / opt.spacing_mm - 0.5;
+      CHECK(c == Approx(std::round(c)).margin(1e-6));  // on the (k + 1/2) · spacing grid
+      CHECK(dot(l.back() - l.front(), across) == Approx(0.0).margin(1e-6));
+      for (const Vec2& p : l) CHECK(inside(shape[0], p));
+      CHECK(inside(shape[0], 0.5 * (l.front() + l.back())));
+    }
+  }
+}
+
+TEST_CASE("zig-zag joins neighbouring lines along the boundary", "[engine][infill]") {
+  const ExPolygons square{{rect(0, 0, 20, 20), {}}};
+  LineFillOptions opt;
+  opt.spacing_mm = 1.0;
+  opt.angle_deg = 0.0;
+  opt.zigzag = true;
+  const auto lines = fill_lines(square, opt);
+  REQUIRE(lines.size() == 1);
+  // 20 lines of 20 mm plus 19 connectors of one spacing along the sides.
+  CHECK(polyline_length(lines[0]) == Approx(20 * 20.0 + 19 * 1.0));
+  for (const Vec2& p : lines[0]) CHECK(inside(square[0], p));
+
+  // With a hole, connectors never cross it and every point stays in the area.
+  const ExPolygons frame{{rect(0, 0, 20, 20), {reversed(rect(6, 6, 14, 14))}}};
+  opt.angle_deg = 45.0;
+  const auto z = fill_lines(frame, opt);
+  opt.zigzag = false;
+  const auto straight = fill_lines(frame, opt);
+  CHECK(z.size() < straight.size() / 4);
+  CHECK(total_length(z) > total_length(straight));
+  for (const Polyline& l : z)
+    for (std::size_t i = 0; i + 1 < l.size(); ++i) {
+      CHECK(inside(frame[0], l[i]));
+      CHECK(inside(frame[0], 0.5 * (l[i] + l[i + 1])));
+    }
+}
+
+TEST_CASE("raster of random polygons stays inside (fixed seed)", "[engine][infill]") {
+  std::mt19937 rng(1234);
+  std::uniform_real_distribution<double> radius(4.0, 10.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    // A star-shaped polygon around the origin.
+    Polygon star;
+    const int n = 7 + trial % 9;
+    for (int i = 0; i < n; ++i) {
+      const double t = 2.0 * std::numbers::pi * i / n;
+      const double r = radius(rng);
+      star.push_back({r * std::cos(t), r * std::sin(t)});
+    }
+    const ExPolygons area_{{star, {}}};
+    LineFillOptions opt;
+    opt.spacing_mm = 0.7;
+    opt.angle_deg = 13.0 * trial;
+    opt.zigzag = trial % 2 == 0;
+    for (const Polyline& l : fill_lines(area_, opt))
+      for (std::size_t i = 0; i + 1 < l.size(); ++i)
+        CHECK(inside(area_[0], 0.5 * (l[i] + l[i + 1]), 1e-6));
+  }
+}
+
+TEST_CASE("infill spacing follows density", "[engine][infill]") {
+  CHECK(infill_spacing_mm(0.45, 0.2, false) == Approx(2.25));
+  CHECK(infill_spacing_mm(0.45, 0.2, true) == Approx(4.5));
+  CHECK(infill_spacing_mm(0.45, 1.0, false) == Approx(0.45));
+}
+
+TEST_CASE("skin area is what the neighbours do not cover", "[engine][infill]") {
+  const ExPolygons big{{rect(0, 0, 20, 20), {}}};
+  const ExPolygons small{{rect(5, 5, 15, 15), {}}};
+  const ExPolygons* above_small[] = {&small, &small};
+  const ExPolygons* below_big[] = {&big, &big};
+  // Covered above only in the middle: a top skin ring.
+  const ExPolygons s = skin_area(big, above_small, true, below_big, true);
+  CHECK(area(s) == Approx(400.0 - 100.0));
+  // Fully covered: no skin.
+  const ExPolygons* above_big[] = {&big, &big};
+  CHECK(skin_area(big, above_big, true, below_big, true).empty());
+  // Near the top of the stack: all skin.
+  CHECK(area(skin_area(big, above_big, false, below_big, true)) == Approx(400.0));
+  // One uncovered neighbour below is enough.
+  const ExPolygons* below_mixed[] = {&big, &small};
+  CHECK(area(skin_area(big, above_big, true, below_mixed, true)) == Approx(300.0));
+}
