@@ -497,17 +497,29 @@ LoadedImage load_image(const ImageField& f, const std::string& path) {
   return out;
 }
 
-std::uint64_t total_voxels(const std::map<std::string, MeshNeed>& needs,
-                           const std::map<std::string, std::pair<double, double>>& bands,
-                           const SdfSettings& st, double voxel_mm) {
-  std::uint64_t sum = 0;
-  for (const auto& [name, n] : needs) {
-    const auto& [ext, in] = bands.at(name);
-    const double scale = st.voxel_mm / voxel_mm;  // band widths in mm stay fixed
-    sum += estimate_sdf_cost(surface_area_mm2(*n.mesh), n.mesh->bbox(), voxel_mm, ext * scale,
-                             in * scale, st.fill_interior)
-               .voxels;
+// Band widths (voxels) of one mesh at voxel size `voxel_mm`: the settings' widths, widened so
+// the distances the fields need (mm) lie inside the band.
+std::pair<double, double> band_voxels(const MeshNeed& n, const SdfSettings& st, double voxel_mm,
+                                      bool widen) {
+  double ext = st.exterior_band_voxels, in = st.interior_band_voxels;
+  if (widen) {
+    ext = std::max(ext, std::ceil(n.exterior_mm / voxel_mm) + 1.0);
+    in = std::max(in, std::ceil(n.interior_mm / voxel_mm) + 1.0);
   }
+  return {ext, in};
+}
+
+std::uint64_t mesh_voxels(const MeshNeed& n, const SdfSettings& st, double voxel_mm, bool widen) {
+  const auto [ext, in] = band_voxels(n, st, voxel_mm, widen);
+  return estimate_sdf_cost(surface_area_mm2(*n.mesh), n.mesh->bbox(), voxel_mm, ext, in,
+                           st.fill_interior)
+      .voxels;
+}
+
+std::uint64_t total_voxels(const std::map<std::string, MeshNeed>& needs, const SdfSettings& st,
+                           double voxel_mm, bool widen) {
+  std::uint64_t sum = 0;
+  for (const auto& [name, n] : needs) sum += mesh_voxels(n, st, voxel_mm, widen);
   return sum;
 }
 
@@ -580,34 +592,29 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
   // over all grids before any is allocated.
   const double h = settings.voxel_mm;
   if (!(h > 0.0)) throw InputError("", "sdf.voxel_mm", "must be positive");
+  const bool widen = options.widen_bands;
   std::map<std::string, std::pair<double, double>> bands;
   for (const auto& [name, n] : needs) {
-    double ext = settings.exterior_band_voxels, in = settings.interior_band_voxels;
-    if (options.widen_bands) {
-      ext = std::max(ext, std::ceil(n.exterior_mm / h) + 1.0);
-      in = std::max(in, std::ceil(n.interior_mm / h) + 1.0);
-      if (ext > settings.exterior_band_voxels || in > settings.interior_band_voxels)
-        im->report.warnings.push_back("band of '" + name + "' widened to " +
-                                      std::to_string(static_cast<int>(ext)) + " outside / " +
-                                      std::to_string(static_cast<int>(in)) +
-                                      " inside voxels to cover ramps and blends");
-    }
-    bands[name] = {ext, in};
+    bands[name] = band_voxels(n, settings, h, widen);
+    const auto [ext, in] = bands[name];
+    if (ext > settings.exterior_band_voxels || in > settings.interior_band_voxels)
+      im->report.warnings.push_back("band of '" + name + "' widened to " +
+                                    std::to_string(static_cast<int>(ext)) + " outside / " +
+                                    std::to_string(static_cast<int>(in)) +
+                                    " inside voxels to cover ramps and blends");
   }
-  const std::uint64_t total = total_voxels(needs, bands, settings, h);
+  const std::uint64_t total = total_voxels(needs, settings, h, widen);
   if (total > options.budget.max_voxels) {
     double lo = h, hi = h;
-    while (total_voxels(needs, bands, settings, hi) > options.budget.max_voxels) hi *= 2.0;
+    while (total_voxels(needs, settings, hi, widen) > options.budget.max_voxels) hi *= 2.0;
     for (int i = 0; i < 60; ++i) {
       const double mid = 0.5 * (lo + hi);
-      (total_voxels(needs, bands, settings, mid) > options.budget.max_voxels ? lo : hi) = mid;
+      (total_voxels(needs, settings, mid, widen) > options.budget.max_voxels ? lo : hi) = mid;
     }
     std::string biggest;
     std::uint64_t most = 0;
     for (const auto& [name, n] : needs) {
-      const auto v = estimate_sdf_cost(surface_area_mm2(*n.mesh), n.mesh->bbox(), h,
-                                       bands[name].first, bands[name].second,
-                                       settings.fill_interior).voxels;
+      const auto v = mesh_voxels(n, settings, h, widen);
       if (v >= most) most = v, biggest = name;
     }
     const double mag = std::pow(10.0, std::floor(std::log10(hi)) - 1.0);
