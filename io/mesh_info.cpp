@@ -1,0 +1,166 @@
+#include "io/mesh_info.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <numeric>
+
+#include "core/error.hpp"
+
+namespace vgrade::io {
+
+namespace {
+
+// A face is degenerate when twice its area is below this fraction of its longest edge squared,
+// i.e. its height is under 1e-10 of its longest edge.
+constexpr double kDegenerateRatio = 1e-10;
+
+// One face's use of an edge, filed under the edge's smaller vertex.
+struct EdgeUse {
+  std::uint32_t hi;    // the edge's larger vertex index
+  std::uint32_t face;  // the face that uses it
+  bool forward;        // the face runs lo → hi
+};
+
+class UnionFind {
+ public:
+  explicit UnionFind(std::size_t n) : parent_(n) {
+    std::iota(parent_.begin(), parent_.end(), std::uint32_t{0});
+  }
+  std::uint32_t find(std::uint32_t i) {
+    while (parent_[i] != i) {
+      parent_[i] = parent_[parent_[i]];
+      i = parent_[i];
+    }
+    return i;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (a < b) std::swap(a, b);
+    parent_[a] = b;  // the smaller index becomes the root: deterministic
+  }
+
+ private:
+  std::vector<std::uint32_t> parent_;
+};
+
+}  // namespace
+
+MeshInfo analyze_mesh(const TriangleMesh& mesh) {
+  MeshInfo info;
+  info.triangles = mesh.faces.size();
+  info.vertices = mesh.vertices.size();
+  info.bbox = mesh.bbox();
+  const std::size_t n_vertices = mesh.vertices.size();
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    for (std::uint32_t v : mesh.faces[f]) {
+      if (v >= n_vertices) {
+        throw InternalError("analyze_mesh: face " + std::to_string(f) + " references vertex " +
+                            std::to_string(v) + " of " + std::to_string(n_vertices));
+      }
+    }
+  }
+  if (mesh.faces.empty()) return info;
+
+  // Volume about the box centre: same value for a closed mesh, less cancellation far from 0.
+  const Vec3 centre = (info.bbox.min + info.bbox.max) * 0.5;
+  double volume6 = 0.0;
+  double area2 = 0.0;
+  std::vector<char> collapsed(mesh.faces.size(), 0);
+  // Edge uses bucketed by their smaller vertex (counting sort): linear time, and each bucket is
+  // only a vertex's valence long.
+  std::vector<std::uint32_t> bucket_start(n_vertices + 1, 0);
+
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& face = mesh.faces[f];
+    const Vec3 a = mesh.vertices[face[0]] - centre;
+    const Vec3 b = mesh.vertices[face[1]] - centre;
+    const Vec3 c = mesh.vertices[face[2]] - centre;
+    volume6 += dot(a, cross(b, c));
+    const double twice_area = length(cross(b - a, c - a));
+    area2 += twice_area;
+
+    if (face[0] == face[1] || face[1] == face[2] || face[2] == face[0]) {
+      collapsed[f] = 1;
+      ++info.degenerate_faces;
+      continue;
+    }
+    const double longest2 =
+        std::max({dot(b - a, b - a), dot(c - b, c - b), dot(a - c, a - c)});
+    if (twice_area <= kDegenerateRatio * longest2) ++info.degenerate_faces;
+    for (int k = 0; k < 3; ++k) ++bucket_start[std::min(face[k], face[(k + 1) % 3]) + 1];
+  }
+  info.volume_mm3 = volume6 / 6.0;
+  info.area_mm2 = area2 * 0.5;
+  info.inverted = info.volume_mm3 < 0.0;
+
+  for (std::size_t v = 0; v < n_vertices; ++v) bucket_start[v + 1] += bucket_start[v];
+  std::vector<EdgeUse> uses(bucket_start[n_vertices]);
+  std::vector<std::uint32_t> fill(bucket_start.begin(), bucket_start.end() - 1);
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    if (collapsed[f]) continue;
+    const auto& face = mesh.faces[f];
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t from = face[k];
+      const std::uint32_t to = face[(k + 1) % 3];
+      const std::uint32_t lo = std::min(from, to);
+      uses[fill[lo]++] = {std::max(from, to), static_cast<std::uint32_t>(f), from < to};
+    }
+  }
+
+  UnionFind groups(mesh.faces.size());
+  for (std::size_t v = 0; v < n_vertices; ++v) {
+    const auto begin = uses.begin() + bucket_start[v];
+    const auto end = uses.begin() + bucket_start[v + 1];
+    std::sort(begin, end, [](const EdgeUse& x, const EdgeUse& y) {
+      return x.hi != y.hi ? x.hi < y.hi : x.face < y.face;
+    });
+    for (auto i = begin; i != end;) {
+      auto j = i + 1;
+      while (j != end && j->hi == i->hi) {
+        groups.unite(i->face, j->face);
+        ++j;
+      }
+      const auto count = j - i;
+      ++info.edges;
+      if (count == 1) {
+        ++info.boundary_edges;
+      } else if (count == 2) {
+        if (i->forward == (i + 1)->forward) ++info.inconsistent_edges;
+      } else {
+        ++info.non_manifold_edges;
+      }
+      i = j;
+    }
+  }
+  for (std::uint32_t f = 0; f < mesh.faces.size(); ++f)
+    if (!collapsed[f] && groups.find(f) == f) ++info.components;
+
+  info.watertight = info.boundary_edges == 0 && info.non_manifold_edges == 0 && info.edges > 0;
+  return info;
+}
+
+std::vector<std::string> describe_problems(const MeshInfo& info) {
+  std::vector<std::string> out;
+  if (info.triangles == 0) {
+    out.push_back("mesh has no triangles");
+    return out;
+  }
+  if (info.boundary_edges > 0)
+    out.push_back("open mesh: " + std::to_string(info.boundary_edges) +
+                  " boundary edges (used by one face)");
+  if (info.non_manifold_edges > 0)
+    out.push_back("non-manifold: " + std::to_string(info.non_manifold_edges) +
+                  " edges used by more than two faces");
+  if (info.inconsistent_edges > 0)
+    out.push_back("inconsistent orientation: " + std::to_string(info.inconsistent_edges) +
+                  " edges whose two faces run the same direction");
+  if (info.inverted && info.watertight)
+    out.push_back("inverted: negative volume, the normals point inwards");
+  if (info.degenerate_faces > 0)
+    out.push_back(std::to_string(info.degenerate_faces) + " degenerate (zero-area) faces");
+  return out;
+}
+
+}  // namespace vgrade::io
