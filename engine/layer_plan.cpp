@@ -13,7 +13,7 @@ void require_positive(double value, const char* field) {
   if (!std::isfinite(value) || value <= 0.0)
     throw InputError("", field,
                      "must be a positive number of millimetres, got " +
-                         (std::isfinite(value) ? format_fixed(value, 6) : std::string("non-finite")));
+                         (std::isfinite(value) ? format_fixed(value, 6) : std::string("NaN/inf")));
 }
 
 }  // namespace
@@ -31,9 +31,8 @@ std::vector<Layer> plan_layers(double z_min, double z_max, const LayerPlanOption
   const double h = options.layer_height_mm;
   const double h0 = options.first_layer_height_mm.value_or(h);
   const double extent = z_max - z_min;
-  constexpr double kRoundingMm = 1e-9;
   double count_d = 1.0;
-  if (extent > h0 + kRoundingMm) count_d += std::ceil((extent - h0 - kRoundingMm) / h);
+  if (extent > h0 + kLayerSliverMm) count_d += std::ceil((extent - h0 - kLayerSliverMm) / h);
   if (!(count_d <= static_cast<double>(options.max_layers)))
     throw InputError("", "--layer-height",
                      "would need " + format_fixed(count_d, 0) + " layers for an extent of " +

@@ -43,7 +43,9 @@ TEST_CASE("thin and flat extents", "[engine][layer_plan]") {
   CHECK(plan_layers(0.0, 0.05, opt).size() == 1);
   CHECK(plan_layers(2.0, 2.0, opt).empty());
   CHECK(plan_layers(0.0, 0.6, opt).size() == 2);        // exact multiple: no extra layer
-  CHECK(plan_layers(0.0, 0.6000001, opt).size() == 3);  // a sliver more needs one
+  CHECK(plan_layers(0.0, 0.60005, opt).size() == 2);    // below kLayerSliverMm: ignored
+  CHECK(plan_layers(0.0, 0.6002, opt).size() == 3);     // more needs a layer
+  CHECK(plan_layers(-7.8e-8, 48.0, LayerPlanOptions{}).size() == 240);  // Benchy's extent
 }
 
 TEST_CASE("bad heights throw InputError naming the option", "[engine][layer_plan]") {

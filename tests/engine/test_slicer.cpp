@@ -3,12 +3,19 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
+
+#include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
 #include "engine/polygon_ops.hpp"
 #include "engine/slicer.hpp"
+#include "io/atomic_file.hpp"
+#include "io/layers_json.hpp"
+#include "io/mesh_reader.hpp"
+#include "io/svg_writer.hpp"
 #include "test_support.hpp"
 
 using namespace vgrade;
@@ -193,7 +200,8 @@ TEST_CASE("vertices exactly on the slice planes", "[engine][slicer]") {
   SECTION("octahedron with its equator on a plane") {
     const double zc = 1.125, hh = 1.125, a = 5.0;
     TriangleMesh m;
-    m.vertices = {{a, 0, zc}, {0, a, zc}, {-a, 0, zc}, {0, -a, zc}, {0, 0, zc - hh}, {0, 0, zc + hh}};
+    m.vertices = {{a, 0, zc},  {0, a, zc},  {-a, 0, zc}, {0, -a, zc},
+                  {0, 0, zc - hh}, {0, 0, zc + hh}};
     for (std::uint32_t i = 0; i < 4; ++i) {
       const std::uint32_t j = (i + 1) % 4;
       m.faces.push_back({i, j, 5});
@@ -355,4 +363,97 @@ TEST_CASE("progress is reported and can cancel", "[engine][slicer]") {
                     return false;
                   }),
                   InputError);
+}
+
+TEST_CASE("real models: layer volume matches mesh volume within 0.5%", "[engine][slicer]") {
+  std::size_t models = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(vgrade::test::model_path(""))) {
+    const std::string ext = entry.path().extension().string();
+    if (ext != ".stl" && ext != ".obj") continue;
+    ++models;
+    INFO(entry.path().filename().string());
+    const TriangleMesh mesh = io::read_mesh(entry.path());
+    const LayerStack stack = slice_mesh(mesh, with_height(0.2));
+    const double expected = std::fabs(mesh_volume(mesh));
+    CHECK(stack_volume(stack) == Approx(expected).epsilon(0.005));
+    CHECK(stack.report.open_loops_dropped == 0);
+  }
+  CHECK(models >= 8);
+}
+
+TEST_CASE("benchy: 240 layers, identical serial and parallel", "[engine][slicer]") {
+  const TriangleMesh benchy = io::read_mesh(vgrade::test::model_path("benchy_80k.stl"));
+  SliceOptions opt = with_height(0.2);
+  opt.policy = ExecutionPolicy::Seq;
+  const LayerStack seq = slice_mesh(benchy, opt);
+  opt.policy = ExecutionPolicy::Par;
+  const LayerStack par = slice_mesh(benchy, opt);
+  REQUIRE(seq.layers.size() == 240);
+  require_identical(seq, par);
+  // The hull has holes (windows, the cabin) somewhere up the stack, and the chimney is hollow.
+  std::size_t holes = 0;
+  for (const Layer& l : seq.layers)
+    for (const ExPolygon& p : l.polygons) holes += p.holes.size();
+  CHECK(holes > 20);
+  // A child at the parent's planes: the same mesh gives the same polygons.
+  const LayerStack again = slice_mesh_at_layers(benchy, seq, opt);
+  require_identical(seq, again);
+}
+
+TEST_CASE("layers JSON and SVG describe the stack", "[engine][slicer][io]") {
+  const LayerStack stack =
+      slice_mesh(make_torus(10.0, 3.0, 48, 20, {0, 0, 3}), with_height(0.5));
+  io::LayersJsonOptions jopt;
+  jopt.include_polygons = true;
+  const auto j = nlohmann::json::parse(io::layers_json(stack, jopt));
+  REQUIRE(j["layer_count"].get<std::size_t>() == stack.layers.size());
+  REQUIRE(j["layers"].size() == stack.layers.size());
+  double volume = 0.0;
+  for (std::size_t i = 0; i < stack.layers.size(); ++i) {
+    const auto& jl = j["layers"][i];
+    const Layer& l = stack.layers[i];
+    CHECK(jl["z_slice"].get<double>() == Approx(l.z_slice).margin(1e-6));
+    CHECK(jl["area_mm2"].get<double>() == Approx(area(l.polygons)).margin(1e-4));
+    CHECK(jl["outer_loops"].get<std::size_t>() == l.polygons.size());
+    CHECK(jl["holes"].get<std::size_t>() == count_rings(l.polygons).holes);
+    CHECK(jl["polygons"].size() == l.polygons.size());
+    volume += jl["area_mm2"].get<double>() * jl["height"].get<double>();
+  }
+  CHECK(j["volume_mm3"].get<double>() == Approx(volume).margin(1e-2));
+  CHECK(j["report"]["open_loops_dropped"].get<std::size_t>() == 0);
+
+  const auto dir = vgrade::test::scratch_dir("slicer-svg");
+  io::write_layer_svgs(dir / "svg", stack);
+  const std::string mid = io::read_file(dir / "svg" / "layer_0006.svg");
+  CHECK(mid.find("fill-rule=\"evenodd\"") != std::string::npos);
+  // One path per ExPolygon, holes as extra subpaths: a torus layer has 2 'M' commands.
+  CHECK(std::count(mid.begin(), mid.end(), 'M') == 2);
+  char last[32];
+  std::snprintf(last, sizeof last, "layer_%04zu.svg", stack.layers.size() - 1);
+  CHECK(std::filesystem::exists(dir / "svg" / last));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("vgrade slice writes layers JSON and SVGs, rejects bad options",
+          "[engine][slicer][cli]") {
+  const auto dir = vgrade::test::scratch_dir("slicer-cli");
+  const std::string mesh = vgrade::test::model_path("box_20mm_cube.obj").string();
+  const auto ok = vgrade::test::run_vgrade(
+      "slice '" + mesh + "' --layer-height 0.5 --direction 0,1,0 --layers-json '" +
+      (dir / "l.json").string() + "' --svg '" + (dir / "svg").string() + "' --threads 1");
+  INFO(ok.output);
+  REQUIRE(ok.exit_code == 0);
+  const auto j = nlohmann::json::parse(io::read_file(dir / "l.json"));
+  REQUIRE(j["layer_count"].get<int>() == 40);
+  for (const auto& l : j["layers"]) CHECK(l["area_mm2"].get<double>() == Approx(400.0));
+  CHECK(std::filesystem::exists(dir / "svg" / "layer_0039.svg"));
+
+  const auto bad = vgrade::test::run_vgrade("slice '" + mesh + "' --layer-height 0");
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.output.find("--layer-height") != std::string::npos);
+  const auto bad_dir =
+      vgrade::test::run_vgrade("slice '" + mesh + "' --layer-height 0.2 --direction 0,0");
+  CHECK(bad_dir.exit_code == 2);
+  CHECK(bad_dir.output.find("--direction") != std::string::npos);
+  std::filesystem::remove_all(dir);
 }

@@ -1,0 +1,156 @@
+// `vgrade slice MESH --layer-height H ...`: slices a mesh into layers and writes a layer summary
+// (JSON) and per-layer SVG pictures.
+#include <charconv>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/error.hpp"
+#include "core/format.hpp"
+#include "core/parallel.hpp"
+#include "engine/slicer.hpp"
+#include "io/layers_json.hpp"
+#include "io/mesh_reader.hpp"
+#include "io/svg_writer.hpp"
+#include "tools/commands.hpp"
+
+namespace vgrade::cli {
+
+namespace {
+
+/// Everything the slice command reads from the command line. Later stages (toolpaths, G-code)
+/// add their fields here and their options in add_slice_options.
+struct SliceCommandOptions {
+  std::string mesh_path;
+  double layer_height_mm = 0.0;
+  std::optional<double> first_layer_height_mm;
+  std::string direction = "0,0,1";
+  double close_gap_mm = SliceOptions{}.close_gap_mm;
+  std::string layers_json_path;
+  bool layers_json_polygons = false;
+  std::string svg_dir;
+  int threads = 0;
+  bool progress = false;
+};
+
+Vec3 parse_direction(const std::string& text) {
+  double v[3] = {0, 0, 0};
+  const char* p = text.data();
+  const char* end = text.data() + text.size();
+  for (int i = 0; i < 3; ++i) {
+    while (p < end && *p == ' ') ++p;
+    const auto res = std::from_chars(p, end, v[i]);
+    if (res.ec != std::errc()) p = nullptr;
+    if (p) p = res.ptr;
+    while (p && p < end && *p == ' ') ++p;
+    if (p && i < 2) p = (p < end && *p == ',') ? p + 1 : nullptr;
+    if (!p) break;
+  }
+  if (p != end)
+    throw InputError("", "--direction", "expected three numbers x,y,z, got '" + text + "'");
+  return {v[0], v[1], v[2]};
+}
+
+SliceOptions to_slice_options(const SliceCommandOptions& options) {
+  SliceOptions slice;
+  slice.layers.layer_height_mm = options.layer_height_mm;
+  slice.layers.first_layer_height_mm = options.first_layer_height_mm;
+  slice.direction = parse_direction(options.direction);
+  slice.close_gap_mm = options.close_gap_mm;
+  validate(slice);
+  return slice;
+}
+
+/// The mesh → LayerStack step of the command (reads the file, slices it).
+LayerStack slice_mesh_file(const SliceCommandOptions& options, const ProgressFn& progress) {
+  const SliceOptions slice = to_slice_options(options);
+  io::MeshReadReport read_report;
+  const TriangleMesh mesh = io::read_mesh(options.mesh_path, &read_report);
+  for (const std::string& w : read_report.warnings) warn(options.mesh_path + ": " + w);
+  return slice_mesh(mesh, slice, progress);
+}
+
+void print_summary(const SliceCommandOptions& options, const LayerStack& stack) {
+  double volume = 0.0;
+  std::size_t loops = 0, holes = 0;
+  for (const Layer& l : stack.layers) {
+    volume += area(l.polygons) * l.height();
+    loops += l.polygons.size();
+    for (const ExPolygon& p : l.polygons) holes += p.holes.size();
+  }
+  std::cout << "mesh:               " << options.mesh_path << "\n"
+            << "layers:             " << stack.layers.size() << "\n";
+  if (!stack.layers.empty())
+    std::cout << "z range:            " << format_fixed(stack.layers.front().z_bottom, 4)
+              << " .. " << format_fixed(stack.layers.back().z_top, 4) << " mm\n";
+  std::cout << "outer loops:        " << loops << "\n"
+            << "holes:              " << holes << "\n"
+            << "volume from layers: " << format_fixed(volume, 3) << " mm^3\n"
+            << "open loops closed:  " << stack.report.open_loops_closed << "\n"
+            << "open loops dropped: " << stack.report.open_loops_dropped << "\n"
+            << "degenerate faces:   " << stack.report.degenerate_faces << "\n";
+  std::cout.flush();
+  if (stack.report.open_loops_closed || stack.report.open_loops_dropped)
+    warn(options.mesh_path + ": mesh is not closed: " +
+         std::to_string(stack.report.open_loops_closed) + " open chains closed, " +
+         std::to_string(stack.report.open_loops_dropped) + " dropped");
+}
+
+void run_slice(const SliceCommandOptions& options) {
+  if (options.threads < 0) throw InputError("", "--threads", "must be 0 (all cores) or more");
+  ThreadLimit limit(options.threads);
+  const LayerStack stack = slice_mesh_file(options, terminal_progress(options.progress));
+  if (!options.layers_json_path.empty()) {
+    io::LayersJsonOptions json;
+    json.include_polygons = options.layers_json_polygons;
+    io::write_layers_json(options.layers_json_path, stack, json);
+  }
+  if (!options.svg_dir.empty()) io::write_layer_svgs(options.svg_dir, stack);
+  print_summary(options, stack);
+}
+
+void add_slice_options(CLI::App* cmd, SliceCommandOptions& o) {
+  cmd->add_option("mesh", o.mesh_path, "Mesh file (.stl, .obj, .ply, .off), millimetres")
+      ->required();
+  cmd->add_option("--layer-height", o.layer_height_mm, "Layer height, mm (> 0)")->required();
+  cmd->add_option("--first-layer-height", o.first_layer_height_mm,
+                  "First layer height, mm (> 0; default: the layer height)");
+  cmd->add_option("--direction", o.direction,
+                  "Slicing (build) direction x,y,z in the mesh frame; normalised (default 0,0,1)");
+  cmd->add_option("--close-gap", o.close_gap_mm,
+                  "Largest gap closed when a broken mesh leaves open chains, mm (default 2)");
+  cmd->add_option("--layers-json", o.layers_json_path,
+                  "Write per-layer z, area_mm2, outer loops, holes and the slice report (JSON)");
+  cmd->add_flag("--layers-json-polygons", o.layers_json_polygons,
+                "Also write every ring's coordinates into the --layers-json file");
+  cmd->add_option("--svg", o.svg_dir, "Write one SVG per layer (layer_0000.svg, ...) into DIR");
+  cmd->add_option("--threads", o.threads, "Worker threads (0 = all cores)");
+  cmd->add_flag("--progress", o.progress, "Show progress on stderr even when not a terminal");
+}
+
+}  // namespace
+
+void add_slice_command(CLI::App& app, Context& ctx) {
+  auto options = std::make_shared<SliceCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "slice",
+      "Slice a mesh into layers.\n"
+      "Layers run from the mesh's lowest point along the slicing direction: a first layer of\n"
+      "--first-layer-height, then --layer-height each; each is cut at its mid-height. Cross-\n"
+      "sections are polygons with holes in the slicing frame. A mesh that is not closed is\n"
+      "repaired where gaps are at most --close-gap (a warning says how many chains were\n"
+      "closed or dropped). Bad options exit 2.");
+  add_slice_options(cmd, *options);
+  cmd->footer(
+      "Examples:\n"
+      "  vgrade slice part.stl --layer-height 0.2\n"
+      "  vgrade slice part.stl --layer-height 0.2 --first-layer-height 0.3 --layers-json l.json\n"
+      "  vgrade slice wall.stl --layer-height 1.6 --direction 1,0,0 --svg layers/\n");
+  cmd->callback([options, &ctx] {
+    run_slice(*options);
+    ctx.exit_code = 0;
+  });
+}
+
+}  // namespace vgrade::cli
