@@ -24,6 +24,69 @@ struct LayerGeometry {
   ExPolygons infill_area;  // all islands' infill areas (disjoint)
 };
 
+double point_line_distance(Vec2 p, Vec2 a, Vec2 b) {
+  const Vec2 ab = b - a;
+  const double len = length(ab);
+  if (len == 0.0) return length(p - a);
+  return std::fabs(cross(ab, p - a)) / len;
+}
+
+// Douglas-Peucker on points [first, last] of `ring` (indices modulo its size), marking kept ones.
+void simplify_span(const Polygon& ring, std::size_t first, std::size_t last, double tol,
+                   std::vector<bool>& keep) {
+  const std::size_t n = ring.size();
+  std::vector<std::pair<std::size_t, std::size_t>> stack{{first, last}};
+  while (!stack.empty()) {
+    const auto [i, j] = stack.back();
+    stack.pop_back();
+    double worst = tol;
+    std::size_t at = i;
+    for (std::size_t k = i + 1; k < j; ++k) {
+      const double d = point_line_distance(ring[k % n], ring[i % n], ring[j % n]);
+      if (d > worst) {
+        worst = d;
+        at = k;
+      }
+    }
+    if (at == i) continue;
+    keep[at % n] = true;
+    stack.push_back({i, at});
+    stack.push_back({at, j});
+  }
+}
+
+Polygon simplify_ring(const Polygon& ring, double tol) {
+  const std::size_t n = ring.size();
+  if (tol <= 0.0 || n < 4) return ring;
+  // Anchors: vertex 0 and the vertex farthest from it split the ring into two open spans.
+  std::size_t far = 0;
+  double far_d = -1.0;
+  for (std::size_t k = 1; k < n; ++k) {
+    const double d = length(ring[k] - ring[0]);
+    if (d > far_d) {
+      far_d = d;
+      far = k;
+    }
+  }
+  std::vector<bool> keep(n, false);
+  keep[0] = keep[far] = true;
+  simplify_span(ring, 0, far, tol, keep);
+  simplify_span(ring, far, n, tol, keep);
+  Polygon out;
+  for (std::size_t k = 0; k < n; ++k)
+    if (keep[k]) out.push_back(ring[k]);
+  return out.size() >= 3 ? out : ring;
+}
+
+// Simplified copy of an island, re-resolved so that simplification cannot leave overlaps.
+ExPolygons simplified(const ExPolygon& island, double tol) {
+  if (tol <= 0.0) return {island};
+  ExPolygon s;
+  s.contour = simplify_ring(island.contour, tol);
+  for (const Polygon& h : island.holes) s.holes.push_back(simplify_ring(h, tol));
+  return union_ex({s});
+}
+
 LayerGeometry plan_geometry(const Layer& layer, const RegionSettings& s) {
   LayerGeometry g;
   PerimeterOptions po;
@@ -36,10 +99,10 @@ LayerGeometry plan_geometry(const Layer& layer, const RegionSettings& s) {
   so.min_width_mm = s.min_feature_width_mm;
   so.max_beads = 2 * std::max(s.perimeters, 1);
   so.min_length_mm = s.min_path_length_mm;
-  for (const ExPolygon& island : layer.polygons) {
-    if (area(island) < s.min_area_mm2) continue;
+  for (const ExPolygon& input : layer.polygons) {
+    if (area(input) < s.min_area_mm2) continue;
     IslandGeometry ig;
-    ig.perimeters = make_perimeters(ExPolygons{island}, po);
+    ig.perimeters = make_perimeters(simplified(input, s.simplify_tolerance_mm), po);
     if (!ig.perimeters.thin_area.empty())
       ig.beads = make_skeleton_beads(ig.perimeters.thin_area, so);
     g.infill_area.insert(g.infill_area.end(), ig.perimeters.infill_area.begin(),

@@ -45,6 +45,9 @@ struct RegionSettings {
   double min_feature_width_mm = 0.15;  ///< thin parts narrower than this are not printed
   double min_path_length_mm = 0.1;     ///< shorter deposition paths are dropped
   double min_area_mm2 = 0.005;         ///< smaller islands, thin regions and skins are dropped
+  /// Outline vertices closer than this to the simplified outline are removed before planning
+  /// (Douglas-Peucker); 0 keeps every slice vertex. Dense slices offset several times faster.
+  double simplify_tolerance_mm = 0.005;
 
   /// Throws InputError(source, "<field>", ...) for the first bad value.
   void validate(const std::string& source = "region settings") const {
@@ -70,6 +73,9 @@ struct RegionSettings {
       fail("min_path_length_mm", "must not be negative");
     if (!std::isfinite(min_area_mm2) || min_area_mm2 < 0.0)
       fail("min_area_mm2", "must not be negative");
+    if (!std::isfinite(simplify_tolerance_mm) || simplify_tolerance_mm < 0.0 ||
+        simplify_tolerance_mm >= 0.5 * bead_width_mm)
+      fail("simplify_tolerance_mm", "must be in [0, bead_width_mm / 2)");
   }
 };
 
