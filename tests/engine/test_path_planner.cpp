@@ -8,6 +8,9 @@
 #include "core/parallel.hpp"
 #include "engine/path_order.hpp"
 #include "engine/path_planner.hpp"
+#include "engine/slicer.hpp"
+#include "io/mesh_reader.hpp"
+#include "test_support.hpp"
 
 using namespace vgrade;
 
@@ -262,4 +265,62 @@ TEST_CASE("planning is byte-identical serial and parallel", "[engine][planner]")
   CHECK(identical(a, b));
   CHECK(identical(a, c));
   CHECK(a.segment_count() > 1000);
+}
+
+TEST_CASE("thin-wall meshes: walls become skeleton beads that deposit the sliced volume",
+          "[engine][planner]") {
+  for (const char* name : {"box_thinwall_40x40x30_w1.2.stl", "thinwall_two_hollow_squares.obj"}) {
+    INFO(name);
+    const LayerStack stack = slice_mesh(io::read_mesh(test::model_path(name)), SliceOptions{});
+    REQUIRE(stack.layers.size() > 10);
+    PlanReport report;
+    const Toolpaths t = plan_toolpaths(stack, RegionSettings{}, test_channels(), {}, &report);
+    const bool box = std::string(name).find("box") != std::string::npos;
+    double sliced = 0.0;
+    for (std::size_t i = 0; i < stack.layers.size(); ++i) {
+      const Layer& layer = stack.layers[i];
+      sliced += area(layer.polygons) * layer.height();
+      const LayerToolpaths& l = t.layers[i];
+      if (box && layer.z_top <= 1.2 + 1e-6) {  // the floor: loops and solid skin
+        CHECK(count_kind(l, PathKind::OuterPerimeter) == 1);
+        CHECK(count_kind(l, PathKind::Skin) > 0);
+        continue;
+      }
+      // Walls only: closed beads, three per 1.2 mm wall, two per 1.05 mm wall.
+      std::size_t beads = 0;
+      for (const Path& p : l.paths) {
+        if (p.kind == PathKind::Travel) continue;
+        CHECK(p.kind == PathKind::Skeleton);
+        CHECK(p.closed);
+        ++beads;
+      }
+      CHECK(beads == (box ? 3u : 4u));
+    }
+    CHECK(deposited_volume(t) == Approx(sliced).epsilon(0.02));
+    CHECK(report.dropped_paths == 0);
+  }
+}
+
+TEST_CASE("benchy plans identically at any thread count and deposits a sensible volume",
+          "[engine][planner][slow]") {
+  const LayerStack stack =
+      slice_mesh(io::read_mesh(test::model_path("benchy_80k.stl")), SliceOptions{});
+  REQUIRE(stack.layers.size() == 240);
+  PlanOptions seq;
+  seq.policy = ExecutionPolicy::Seq;
+  PlanReport report;
+  const Toolpaths a = plan_toolpaths(stack, RegionSettings{}, test_channels(), seq, &report);
+  const Toolpaths b = plan_toolpaths(stack, RegionSettings{}, test_channels());
+  CHECK(identical(a, b));
+  double sliced = 0.0;
+  for (const Layer& l : stack.layers) sliced += area(l.polygons) * l.height();
+  // Walls and skins are solid, the inside 20 %: between 60 % and 100 % of the solid volume.
+  const double deposited = deposited_volume(a);
+  CHECK(deposited > 0.6 * sliced);
+  CHECK(deposited < 1.02 * sliced);
+  CHECK(report.skin_layers > 6);
+  CHECK(report.skeleton_paths > 0);
+  // Every layer has a wall: closed loops, or skeleton beads where the part is thin (chimney).
+  for (const LayerToolpaths& l : a.layers)
+    CHECK(count_kind(l, PathKind::OuterPerimeter) + count_kind(l, PathKind::Skeleton) > 0);
 }
