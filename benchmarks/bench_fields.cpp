@@ -1,0 +1,168 @@
+// Mesh → SDF build times and SDF / channel sampling rates over benchy_80k.stl.
+// The cached rate (one SdfGrid::Accessor reused) is reported next to an uncached baseline
+// (fresh OpenVDB accessor + BoxSampler per sample) over the same points in the same run.
+// Models: $VGRADE_MODELS_DIR or ../shared/models next to the source tree.
+
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <vector>
+
+#include "fields/field_set.hpp"
+#include "fields/sdf_grid.hpp"
+#include "io/mesh_reader.hpp"
+
+using namespace vgrade;
+using namespace vgrade::fields;
+
+namespace {
+
+std::filesystem::path models_dir() {
+  if (const char* env = std::getenv("VGRADE_MODELS_DIR")) return env;
+  return std::filesystem::path(__FILE__).parent_path() / ".." / ".." / "shared" / "models";
+}
+
+const TriangleMesh& benchy() {
+  static const TriangleMesh m = io::read_mesh(models_dir() / "benchy_80k.stl");
+  return m;
+}
+
+const SdfGrid& benchy_sdf() {
+  static const SdfGrid g = [] {
+    SdfSettings st;
+    st.voxel_mm = 0.5;
+    return build_sdf(benchy(), st, "benchy");
+  }();
+  return g;
+}
+
+// Toolpath-like points: short random walks (0.05 mm steps) starting at mesh vertices, so
+// consecutive points are close and mostly inside the band.
+const std::vector<Vec3>& walk_points() {
+  static const std::vector<Vec3> pts = [] {
+    std::mt19937 rng(42);
+    std::uniform_int_distribution<std::size_t> pick(0, benchy().vertices.size() - 1);
+    std::normal_distribution<double> step(0.0, 0.03);
+    std::vector<Vec3> out;
+    out.reserve(1 << 20);
+    Vec3 p{};
+    for (std::size_t i = 0; i < (1u << 20); ++i) {
+      if (i % 2000 == 0) p = benchy().vertices[pick(rng)];
+      p = p + Vec3{step(rng), step(rng), step(rng)};
+      out.push_back(p);
+    }
+    return out;
+  }();
+  return pts;
+}
+
+const std::vector<Vec3>& scattered_points() {
+  static const std::vector<Vec3> pts = [] {
+    std::mt19937 rng(43);
+    const BBox3 b = benchy().bbox();
+    std::uniform_real_distribution<double> ux(b.min.x, b.max.x), uy(b.min.y, b.max.y),
+        uz(b.min.z, b.max.z);
+    std::vector<Vec3> out(1 << 20);
+    for (auto& p : out) p = {ux(rng), uy(rng), uz(rng)};
+    return out;
+  }();
+  return pts;
+}
+
+void BM_SdfBuildBenchy(benchmark::State& state) {
+  SdfSettings st;
+  st.voxel_mm = static_cast<double>(state.range(0)) / 1000.0;
+  benchy();
+  SdfBuildReport rep;
+  for (auto _ : state) {
+    SdfGrid g = build_sdf(benchy(), st, "benchy", &rep);
+    benchmark::DoNotOptimize(g);
+  }
+  state.counters["voxel_mm"] = st.voxel_mm;
+  state.counters["active_voxels"] = static_cast<double>(rep.active_voxels);
+  state.counters["MiB"] = static_cast<double>(rep.memory_bytes) / (1 << 20);
+}
+BENCHMARK(BM_SdfBuildBenchy)->Arg(500)->Arg(100)->Unit(benchmark::kMillisecond)->Iterations(3)
+    ->UseRealTime()->MeasureProcessCPUTime();
+
+// Read + build, comparable with `vdb_tool -read benchy.stl -mesh2ls voxel=... width=3`
+// (which also writes the file).
+void BM_ReadAndSdfBuildBenchy(benchmark::State& state) {
+  SdfSettings st;
+  st.voxel_mm = static_cast<double>(state.range(0)) / 1000.0;
+  for (auto _ : state) {
+    const TriangleMesh m = io::read_mesh(models_dir() / "benchy_80k.stl");
+    SdfGrid g = build_sdf(m, st, "benchy");
+    benchmark::DoNotOptimize(g);
+  }
+}
+BENCHMARK(BM_ReadAndSdfBuildBenchy)->Arg(500)->Arg(100)->Unit(benchmark::kMillisecond)
+    ->Iterations(3)->UseRealTime()->MeasureProcessCPUTime();
+
+void BM_SdfSampleCached(benchmark::State& state) {
+  const SdfGrid& g = benchy_sdf();
+  const auto& pts = state.range(0) ? walk_points() : scattered_points();
+  std::vector<double> out(pts.size());
+  for (auto _ : state) {
+    SdfGrid::Accessor acc(g);
+    acc.sample(pts, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(pts.size()));
+}
+BENCHMARK(BM_SdfSampleCached)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
+void BM_SdfSampleUncached(benchmark::State& state) {
+  const SdfGrid& g = benchy_sdf();
+  const auto& pts = state.range(0) ? walk_points() : scattered_points();
+  std::vector<double> out(pts.size());
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < pts.size(); ++i) out[i] = g.sample_uncached(pts[i]);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(pts.size()));
+}
+BENCHMARK(BM_SdfSampleUncached)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
+const FieldSet& benchy_fields() {
+  static const FieldSet set = [] {
+    ChannelSpec ramp_ch;
+    ramp_ch.name = "esp";
+    ramp_ch.nominal = 1.0;
+    RampField ramp;
+    ramp.d_from_mm = -1.0;
+    ramp.d_to_mm = 0.0;
+    ramp.value_from = 1.0;
+    ramp.value_to = 0.6;
+    ramp.continuity = Continuity::Smoothstep;
+    ramp_ch.fields = {{"", ramp}};
+    ChannelSpec expr_ch;
+    expr_ch.name = "power_w";
+    expr_ch.nominal = 200.0;
+    expr_ch.fields = {{"", ExpressionField{"200 + 20 * clamp(d, -1, 1) + layer * 0.1", {}}}};
+    SdfSettings st;
+    st.voxel_mm = 0.5;
+    return build_field_set({ramp_ch, expr_ch}, {{"benchy", &benchy()}}, st, "benchy");
+  }();
+  return set;
+}
+
+void BM_ChannelSample(benchmark::State& state) {
+  const FieldSet& set = benchy_fields();
+  const auto& pts = walk_points();
+  std::vector<double> out(pts.size());
+  Sampler sampler(set);
+  for (auto _ : state) {
+    set.sample(static_cast<std::size_t>(state.range(0)), pts, 10, out, sampler);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(pts.size()));
+  state.SetLabel(state.range(0) == 0 ? "ramp" : "expression");
+}
+BENCHMARK(BM_ChannelSample)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
