@@ -27,7 +27,7 @@ struct SliceMesh {
   std::size_t degenerate_faces = 0;
 };
 
-SliceMesh build_slice_mesh(const TriangleMesh& mesh) {
+SliceMesh build_slice_mesh(const TriangleMesh& mesh, ExecutionPolicy policy) {
   SliceMesh sm;
   const std::size_t nv = mesh.vertices.size();
   sm.xy.resize(nv);
@@ -61,16 +61,21 @@ SliceMesh build_slice_mesh(const TriangleMesh& mesh) {
   }
   sm.twin.assign(nh, kNone);
   auto he_to = [&](std::uint32_t he) { return sm.faces[he / 3][(he % 3 + 1) % 3]; };
-  for (std::size_t he = 0; he < nh; ++he) {
-    const std::uint32_t a = sm.faces[he / 3][he % 3];
-    const std::uint32_t b = he_to(static_cast<std::uint32_t>(he));
-    for (std::uint32_t k = start[b]; k < start[b + 1]; ++k) {
-      if (he_to(out_he[k]) == a) {
-        sm.twin[he] = static_cast<std::int32_t>(out_he[k]);
-        break;
-      }
-    }
-  }
+  for_each_range(
+      nh,
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t he = begin; he < end; ++he) {
+          const std::uint32_t a = sm.faces[he / 3][he % 3];
+          const std::uint32_t b = he_to(static_cast<std::uint32_t>(he));
+          for (std::uint32_t k = start[b]; k < start[b + 1]; ++k) {
+            if (he_to(out_he[k]) == a) {
+              sm.twin[he] = static_cast<std::int32_t>(out_he[k]);
+              break;
+            }
+          }
+        }
+      },
+      policy, 4096);
   return sm;
 }
 
@@ -80,28 +85,33 @@ struct PlaneBuckets {
   std::vector<std::uint32_t> faces;
 };
 
-PlaneBuckets bucket_faces(const SliceMesh& sm, std::span<const double> planes) {
+PlaneBuckets bucket_faces(const SliceMesh& sm, std::span<const double> planes,
+                          ExecutionPolicy policy) {
   const std::size_t np = planes.size();
   const std::size_t nf = sm.faces.size();
   std::vector<std::uint32_t> first(nf), last(nf);
+  for_each_range(
+      nf,
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t f = begin; f < end; ++f) {
+          const auto& t = sm.faces[f];
+          const double lo = std::min({sm.z[t[0]], sm.z[t[1]], sm.z[t[2]]});
+          const double hi = std::max({sm.z[t[0]], sm.z[t[1]], sm.z[t[2]]});
+          // A face crosses plane p iff some vertex is below (z < p) and some above (z >= p):
+          // lo < p <= hi. `last` is exclusive.
+          first[f] = static_cast<std::uint32_t>(
+              std::upper_bound(planes.begin(), planes.end(), lo) - planes.begin());
+          last[f] = static_cast<std::uint32_t>(
+              std::upper_bound(planes.begin(), planes.end(), hi) - planes.begin());
+        }
+      },
+      policy, 4096);
   std::vector<std::int64_t> diff(np + 1, 0);
-  for (std::size_t f = 0; f < nf; ++f) {
-    const auto& t = sm.faces[f];
-    const double lo = std::min({sm.z[t[0]], sm.z[t[1]], sm.z[t[2]]});
-    const double hi = std::max({sm.z[t[0]], sm.z[t[1]], sm.z[t[2]]});
-    // A face crosses plane p iff some vertex is below (z < p) and some above (z >= p):
-    // lo < p <= hi.
-    const auto a = static_cast<std::size_t>(std::upper_bound(planes.begin(), planes.end(), lo) -
-                                            planes.begin());
-    const auto b = static_cast<std::size_t>(std::upper_bound(planes.begin(), planes.end(), hi) -
-                                            planes.begin());
-    first[f] = static_cast<std::uint32_t>(a);
-    last[f] = static_cast<std::uint32_t>(b);  // exclusive
-    if (a < b) {
-      ++diff[a];
-      --diff[b];
+  for (std::size_t f = 0; f < nf; ++f)
+    if (first[f] < last[f]) {
+      ++diff[first[f]];
+      --diff[last[f]];
     }
-  }
   PlaneBuckets buckets;
   buckets.start.assign(np + 1, 0);
   std::int64_t running = 0;
@@ -199,9 +209,8 @@ void close_open_chains(std::vector<Polygon>& chains, double tol, std::vector<Pol
   }
 }
 
-/// Per-chunk scratch: face → position in the current plane's bucket.
+/// Per-chunk scratch buffers, reused across the chunk's planes.
 struct Scratch {
-  std::vector<std::int32_t> position;
   std::vector<std::uint8_t> entry_edge, exit_edge;
   std::vector<Vec2> exit_point;
   std::vector<std::int32_t> next;
@@ -219,7 +228,6 @@ LayerResult slice_one_plane(const SliceMesh& sm, std::span<const std::uint32_t> 
   s.next.assign(n, kNone);
   s.has_pred.assign(n, 0);
   s.visited.assign(n, 0);
-  for (std::size_t k = 0; k < n; ++k) s.position[faces[k]] = static_cast<std::int32_t>(k);
 
   for (std::size_t k = 0; k < n; ++k) {
     const auto& t = sm.faces[faces[k]];
@@ -237,8 +245,12 @@ LayerResult slice_one_plane(const SliceMesh& sm, std::span<const std::uint32_t> 
   for (std::size_t k = 0; k < n; ++k) {
     const std::int32_t tw = sm.twin[faces[k] * 3 + s.exit_edge[k]];
     if (tw == kNone) continue;
-    const std::int32_t pos = s.position[static_cast<std::uint32_t>(tw) / 3];
-    if (pos == kNone || s.entry_edge[pos] != static_cast<std::uint32_t>(tw) % 3) continue;
+    // The bucket is sorted by face index: a binary search finds the neighbour's slot.
+    const std::uint32_t g = static_cast<std::uint32_t>(tw) / 3;
+    const auto it = std::lower_bound(faces.begin(), faces.end(), g);
+    if (it == faces.end() || *it != g) continue;
+    const auto pos = static_cast<std::int32_t>(it - faces.begin());
+    if (s.entry_edge[pos] != static_cast<std::uint32_t>(tw) % 3) continue;
     s.next[k] = pos;
     s.has_pred[pos] = 1;
   }
@@ -283,7 +295,6 @@ LayerResult slice_one_plane(const SliceMesh& sm, std::span<const std::uint32_t> 
       }
     }
   if (!open_chains.empty()) close_open_chains(open_chains, tol, loops, result);
-  for (std::size_t k = 0; k < n; ++k) s.position[faces[k]] = kNone;
   result.polygons = union_rings(loops, FillRule::NonZero);
   return result;
 }
@@ -319,8 +330,8 @@ PlaneSlices slice_at_planes(const TriangleMesh& mesh, std::span<const double> pl
   out.polygons.resize(planes.size());
   if (planes.empty() || mesh.faces.empty()) return out;
 
-  const SliceMesh sm = build_slice_mesh(mesh);
-  const PlaneBuckets buckets = bucket_faces(sm, planes);
+  const SliceMesh sm = build_slice_mesh(mesh, policy);
+  const PlaneBuckets buckets = bucket_faces(sm, planes, policy);
   std::vector<LayerResult> results(planes.size());
   std::atomic<std::size_t> done{0};
   std::atomic<bool> cancelled{false};
@@ -330,7 +341,6 @@ PlaneSlices slice_at_planes(const TriangleMesh& mesh, std::span<const double> pl
       np,
       [&](std::size_t begin, std::size_t end) {
         Scratch scratch;
-        scratch.position.assign(sm.faces.size(), kNone);
         for (std::size_t p = begin; p < end; ++p) {
           if (cancelled.load(std::memory_order_relaxed)) return;
           const std::span<const std::uint32_t> faces(buckets.faces.data() + buckets.start[p],
