@@ -1,5 +1,10 @@
 #include "io/mesh_reader.hpp"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
@@ -134,7 +139,9 @@ bool starts_with_solid(std::string_view data) {
 
 enum class StlKind { Binary, Ascii };
 
-StlKind detect_stl(const std::string& file, std::string_view data) {
+// `text` is `data` without a UTF-8 byte-order mark.
+StlKind detect_stl(const std::string& file, std::string_view data, std::string_view text) {
+  const bool ascii = starts_with_solid(text) && looks_like_text(text);
   if (data.size() >= kStlHeaderBytes) {
     std::uint32_t count = 0;
     std::memcpy(&count, data.data() + 80, 4);
@@ -144,14 +151,14 @@ StlKind detect_stl(const std::string& file, std::string_view data) {
     if (size_matches && (!starts_with_solid(data) || !looks_like_text(data.substr(80)))) {
       return StlKind::Binary;
     }
-    if (starts_with_solid(data) && looks_like_text(data)) return StlKind::Ascii;
+    if (ascii) return StlKind::Ascii;
     throw InputError(file, "",
                      "binary STL header announces " + std::to_string(count) + " triangles (" +
                          std::to_string(expected) + " bytes) but the file has " +
                          std::to_string(data.size()) + " bytes (" +
                          (expected > data.size() ? "truncated" : "trailing data") + ")");
   }
-  if (starts_with_solid(data) && looks_like_text(data)) return StlKind::Ascii;
+  if (ascii) return StlKind::Ascii;
   throw InputError(file, "",
                    "too short for a binary STL (" + std::to_string(data.size()) +
                        " bytes, the header alone is 84) and not an ASCII STL");
@@ -694,6 +701,41 @@ Soup read_ply(const std::filesystem::path& path, std::string_view data) {
   return std::move(importer.soup);
 }
 
+// The file's bytes, memory-mapped (no copy: meshes are read once, front to back) or, where
+// mapping is not possible, read into memory.
+class FileBytes {
+ public:
+  explicit FileBytes(const std::filesystem::path& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    struct stat st {};
+    if (fd >= 0 && ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      void* p = ::mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+      if (p != MAP_FAILED) {
+        mapped_ = p;
+        size_ = static_cast<std::size_t>(st.st_size);
+        ::madvise(p, size_, MADV_SEQUENTIAL);
+      }
+    }
+    if (fd >= 0) ::close(fd);
+    if (!mapped_) copy_ = read_file(path);  // names the file when missing or unreadable
+  }
+  ~FileBytes() {
+    if (mapped_) ::munmap(mapped_, size_);
+  }
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+
+  std::string_view view() const {
+    return mapped_ ? std::string_view(static_cast<const char*>(mapped_), size_)
+                   : std::string_view(copy_);
+  }
+
+ private:
+  void* mapped_ = nullptr;
+  std::size_t size_ = 0;
+  std::string copy_;
+};
+
 std::string lower_extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -715,16 +757,19 @@ TriangleMesh read_mesh(const std::filesystem::path& path, MeshReadReport* report
   MeshReadReport& out = report ? *report : local;
   out = {};
 
-  // read_file names the file when it is missing, a folder or unreadable.
-  const std::string data = read_file(path);
+  const FileBytes bytes(path);
+  const std::string_view data = bytes.view();
   if (data.empty()) throw InputError(file, "", "empty file (0 bytes)");
 
+  // A UTF-8 byte-order mark would otherwise hide the first line of a text format.
+  std::string_view text = data;
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
   if (ext == ".stl") {
-    if (detect_stl(file, data) == StlKind::Binary) return read_binary_stl(file, data, out);
-    return finish(file, "stl-ascii", parse_ascii_stl(file, data), out);
+    if (detect_stl(file, data, text) == StlKind::Binary) return read_binary_stl(file, data, out);
+    return finish(file, "stl-ascii", parse_ascii_stl(file, text), out);
   }
-  if (ext == ".obj") return finish(file, "obj", parse_obj(file, data), out);
-  if (ext == ".off") return finish(file, "off", parse_off(file, data), out);
+  if (ext == ".obj") return finish(file, "obj", parse_obj(file, text), out);
+  if (ext == ".off") return finish(file, "off", parse_off(file, text), out);
   return finish(file, "ply", read_ply(path, data), out);
 }
 

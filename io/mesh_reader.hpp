@@ -23,6 +23,9 @@ struct MeshReadReport {
 /// Vertices with identical coordinates are welded so faces share indices (topology).
 /// Throws InputError naming the file for: missing or empty file, unknown format, truncated
 /// binary STL (triangle count does not match size), NaN/Inf coordinates, no triangles.
+/// Also for malformed text (the field names the line), truncated ASCII STL/OFF/PLY and faces
+/// that index a missing vertex. Faces with a repeated corner are kept (io::analyze_mesh counts
+/// them as degenerate); faces with fewer than 3 corners are dropped with a warning.
 TriangleMesh read_mesh(const std::filesystem::path& path, MeshReadReport* report = nullptr);
 
 }  // namespace vgrade::io

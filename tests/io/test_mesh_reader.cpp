@@ -207,6 +207,25 @@ TEST_CASE("binary STL whose header starts with 'solid' is read as binary", "[io]
   CHECK(report.format == "stl-binary");
   CHECK(back.faces.size() == 12);
   CHECK(vgrade::io::analyze_mesh(back).volume_mm3 == 6.0);
+
+  // Truncated, the same file must not be mistaken for ASCII.
+  write_text(dir / "solid_cut.stl", bytes.substr(0, bytes.size() - 7));
+  CHECK_THROWS_WITH(vgrade::io::read_mesh(dir / "solid_cut.stl"),
+                    Catch::Matchers::Contains("truncated") && Catch::Matchers::Contains("684"));
+}
+
+TEST_CASE("text formats may start with a UTF-8 byte-order mark", "[io][mesh_reader]") {
+  const auto dir = vgrade::test::scratch_dir("mesh-bom");
+  const TriangleMesh box = vgrade::test::make_box({0, 0, 0}, {1, 2, 3});
+  const std::string bom = "\xEF\xBB\xBF";
+  write_text(dir / "b.obj", bom + obj_text(box));
+  write_text(dir / "b.stl", bom + ascii_stl_text(box));
+  write_text(dir / "b.off", bom + off_text(box));
+  for (const char* name : {"b.obj", "b.stl", "b.off"}) {
+    INFO(name);
+    const TriangleMesh back = vgrade::io::read_mesh(dir / name);
+    require_same_geometry(back, box, 0.0);
+  }
 }
 
 TEST_CASE("writer replaces a header that would look like ASCII", "[io][mesh_writer]") {
