@@ -239,3 +239,45 @@ TEST_CASE("progress can cancel a build", "[fields][sdf]") {
   st.voxel_mm = 0.0;
   CHECK_THROWS_AS(build_sdf(sphere, st, "s"), InputError);
 }
+
+TEST_CASE("benchy with holes: ray-vote sign matches the closed mesh away from the holes",
+          "[fields][sdf][benchy]") {
+  const TriangleMesh benchy = test::load_binary_stl(test::model_path("benchy_80k.stl").string());
+  SdfSettings st;
+  st.voxel_mm = 0.5;
+  const SdfGrid closed = build_sdf(benchy, st, "benchy");
+  TriangleMesh holed = benchy;
+  std::mt19937 rng(77);
+  std::vector<Vec3> hole_centres;
+  for (int i = 0; i < 20; ++i) {
+    std::uniform_int_distribution<std::size_t> pick(0, holed.faces.size() - 1);
+    const std::size_t f = pick(rng);
+    const auto& tri = holed.faces[f];
+    hole_centres.push_back((holed.vertices[tri[0]] + holed.vertices[tri[1]] +
+                            holed.vertices[tri[2]]) * (1.0 / 3.0));
+    holed.faces.erase(holed.faces.begin() + static_cast<std::ptrdiff_t>(f));
+  }
+  SdfBuildReport rep;
+  const SdfGrid open = build_sdf(holed, st, "holed", &rep);
+  CHECK(rep.sign == SignMethod::RayVote);
+  CHECK(rep.topology.boundary_edges >= 20 * 3 - 10);
+  auto a = closed.accessor();
+  auto b = open.accessor();
+  const BBox3 box = benchy.bbox();
+  std::uniform_real_distribution<double> ux(box.min.x, box.max.x), uy(box.min.y, box.max.y),
+      uz(box.min.z, box.max.z);
+  int checked = 0, wrong = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Vec3 p{ux(rng), uy(rng), uz(rng)};
+    const double d = a.sample(p);
+    if (std::fabs(d) < 1.0) continue;  // band points and far (clamped) points
+    bool near_hole = false;
+    for (const Vec3& c : hole_centres) near_hole |= length(p - c) < 3.0;
+    if (near_hole) continue;
+    ++checked;
+    wrong += (b.sample(p) < 0) != (d < 0);
+  }
+  INFO("checked " << checked);
+  CHECK(checked > 100);
+  CHECK(wrong == 0);
+}
