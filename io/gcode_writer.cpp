@@ -231,6 +231,13 @@ class Writer {
     return m;
   }
 
+  /// Machine Z of a layer when the frame keeps layers horizontal, else the slicing-frame z.
+  double layer_marker_z(double z) const {
+    const auto& m = tp_.to_machine.linear;
+    if (m[6] == 0.0 && m[7] == 0.0) return m[8] * z + tp_.to_machine.translation.z;
+    return z;
+  }
+
   // ---- header, start, end -------------------------------------------------------------
 
   void comment_line(std::string_view text) {
@@ -502,7 +509,7 @@ class Writer {
   void write_layer(const LayerToolpaths& layer) {
     out_.reserve(128);
     out_.put(";LAYER_CHANGE\n;Z:");
-    out_.fixed_value(layer.z_mm, opt_.coordinate_decimals);
+    out_.fixed_value(layer_marker_z(layer.z_mm), opt_.coordinate_decimals);
     out_.put("\n;HEIGHT:");
     out_.fixed_value(layer.height_mm, opt_.coordinate_decimals);
     out_.put("\n;LAYER:");

@@ -126,7 +126,12 @@ void check_geometry(const Toolpaths& tp, const io::GcodeProgram& prog) {
   CHECK(prog.declared_layer_count == static_cast<int>(tp.layers.size()));
   for (std::size_t l = 0; l < tp.layers.size(); ++l) {
     CHECK(prog.layers[l].index == tp.layers[l].index);
-    CHECK(prog.layers[l].z_mm == Approx(tp.layers[l].z_mm).margin(0.0005));
+    // ;Z: is the machine Z when layers stay horizontal, else the slicing-frame z.
+    const auto& m = tp.to_machine.linear;
+    const double z = tp.layers[l].z_mm;
+    const double marker_z =
+        (m[6] == 0 && m[7] == 0) ? tp.to_machine.apply({0, 0, z}).z : z;
+    CHECK(prog.layers[l].z_mm == Approx(marker_z).margin(0.0005));
     CHECK(prog.layers[l].height_mm == Approx(tp.layers[l].height_mm).margin(0.0005));
   }
   std::size_t k = 0;
@@ -415,6 +420,7 @@ TEST_CASE("rotated machine frame gives rotated coordinates", "[io][gcode]") {
           std::fabs(m.end.z - 5.5) < 1e-9)
         found = true;
     CHECK(found);
+    CHECK(prog.layers[0].z_mm == 5.5);  // ;Z: carries the machine height of the layer
   }
   // A tilted slicing direction (30° about X): Z changes along a layer.
   tp.to_machine = Affine3::translate({0, 0, 20}) * Affine3::rotate({1, 0, 0}, kPi / 6);
