@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <numeric>
+#include <random>
 
 #include <nlohmann/json.hpp>
 
@@ -456,4 +458,44 @@ TEST_CASE("vgrade slice writes layers JSON and SVGs, rejects bad options",
   CHECK(bad_dir.exit_code == 2);
   CHECK(bad_dir.output.find("--direction") != std::string::npos);
   std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("face order and vertex order do not change the sections", "[engine][slicer]") {
+  const TriangleMesh sphere = make_sphere(8.0, 20, 28, {1, 2, 0});
+  TriangleMesh shuffled;
+  // Fixed-seed permutations of vertices and faces; each face also rotated cyclically.
+  std::mt19937 rng(12345);
+  std::vector<std::uint32_t> vperm(sphere.vertices.size());
+  std::iota(vperm.begin(), vperm.end(), 0u);
+  std::shuffle(vperm.begin(), vperm.end(), rng);
+  shuffled.vertices.resize(sphere.vertices.size());
+  for (std::size_t v = 0; v < vperm.size(); ++v) shuffled.vertices[vperm[v]] = sphere.vertices[v];
+  shuffled.faces = sphere.faces;
+  std::shuffle(shuffled.faces.begin(), shuffled.faces.end(), rng);
+  for (auto& f : shuffled.faces) {
+    f = {vperm[f[0]], vperm[f[1]], vperm[f[2]]};
+    std::rotate(f.begin(), f.begin() + static_cast<int>(rng() % 3), f.end());
+  }
+  const LayerStack a = slice_mesh(sphere, with_height(0.3));
+  const LayerStack b = slice_mesh(shuffled, with_height(0.3));
+  REQUIRE(a.layers.size() == b.layers.size());
+  for (std::size_t i = 0; i < a.layers.size(); ++i) {
+    REQUIRE(a.layers[i].polygons.size() == b.layers[i].polygons.size());
+    CHECK(area(a.layers[i].polygons) == Approx(area(b.layers[i].polygons)).epsilon(1e-12));
+    for (std::size_t k = 0; k < a.layers[i].polygons.size(); ++k)
+      CHECK(a.layers[i].polygons[k].contour.size() == b.layers[i].polygons[k].contour.size());
+  }
+}
+
+TEST_CASE("a flipped face breaks chains that are then closed", "[engine][slicer]") {
+  TriangleMesh cyl = make_cylinder(5.0, 4.0, 24);
+  std::swap(cyl.faces[0][1], cyl.faces[0][2]);  // a side triangle, wrongly oriented
+  const LayerStack stack = slice_mesh(cyl, with_height(0.5));
+  for (const Layer& l : stack.layers) {
+    REQUIRE(l.polygons.size() == 1);
+    // Joining the broken chains end to start restores the flipped triangle's segment.
+    CHECK(area(l.polygons) == Approx(ngon_area(24, 5.0)).epsilon(kAreaTol));
+  }
+  CHECK(stack.report.open_loops_closed > 0);
+  CHECK(stack.report.open_loops_dropped == 0);
 }
