@@ -85,7 +85,28 @@ struct AxisEdge {
   int n1 = -1;
   std::vector<Vec2> pts;
   std::vector<double> radius;
+  std::vector<Vec2> foot_left;   // nearest boundary point left of n0 → n1
+  std::vector<Vec2> foot_right;  // and right of it
   bool removed = false;
+};
+
+// A spoke removed at a convex corner: its inner end is an axis node.
+struct Spoke {
+  Vec2 corner;
+  double radius = 0.0;  // at the node
+};
+
+// A chained branch with what bead placement needs: the feet on both sides of every sample, and
+// the node a sample sits on (-1 inside an edge). Edge junctions appear twice, once per edge.
+struct RichBranch {
+  std::vector<Vec2> pts;
+  std::vector<double> radius;
+  std::vector<Vec2> foot_left;
+  std::vector<Vec2> foot_right;
+  std::vector<int> node;
+  bool closed = false;
+  bool free_front = false;
+  bool free_back = false;
 };
 
 class AxisBuilder {
@@ -98,17 +119,29 @@ class AxisBuilder {
     for (const Polygon& h : region.holes) add_ring(h);
   }
 
-  std::vector<AxisBranch> run() {
+  /// Branches in the region's own coordinates (origin added back).
+  std::vector<RichBranch> run() {
     if (segments_.size() < 3) return {};
     Diagram vd;
     boost::polygon::construct_voronoi(input_.begin(), input_.end(), &vd);
     collect_edges(vd);
     auto branches = chain();
     if (prune(branches)) branches = chain();
-    std::vector<AxisBranch> out;
-    for (auto& b : branches) {
-      for (Vec2& p : b.points) p = p + origin_;
-      out.push_back(std::move(b));
+    for (RichBranch& b : branches) {
+      for (Vec2& p : b.pts) p = p + origin_;
+      for (Vec2& p : b.foot_left) p = p + origin_;
+      for (Vec2& p : b.foot_right) p = p + origin_;
+    }
+    return branches;
+  }
+
+  /// Spokes removed at node `node` (corners in the region's own coordinates).
+  std::vector<Spoke> spokes(int node) const {
+    std::vector<Spoke> out;
+    if (node < 0 || static_cast<std::size_t>(node) >= spokes_.size()) return out;
+    for (Spoke sp : spokes_[static_cast<std::size_t>(node)]) {
+      sp.corner = sp.corner + origin_;
+      out.push_back(sp);
     }
     return out;
   }
@@ -166,6 +199,15 @@ class AxisBuilder {
     return length(p - site);
   }
 
+  Vec2 site_foot(const Diagram::cell_type& cell, Vec2 p) const {
+    const Segment& s = segments_[cell.source_index()];
+    if (!cell.contains_segment()) return site_point(cell);
+    const Vec2 ab = s.b - s.a;
+    const double len2 = dot(ab, ab);
+    const double t = len2 > 0.0 ? std::clamp(dot(p - s.a, ab) / len2, 0.0, 1.0) : 0.0;
+    return s.a + ab * t;
+  }
+
   Vec2 site_point(const Diagram::cell_type& cell) const {
     const Segment& s = segments_[cell.source_index()];
     return cell.source_category() == boost::polygon::SOURCE_CATEGORY_SEGMENT_START_POINT ? s.a
@@ -174,7 +216,8 @@ class AxisBuilder {
 
   // A spoke from a convex corner wider than kMaxTipAngleRad: the two cells are consecutive
   // segments of one ring.
-  bool corner_spoke(const Diagram::cell_type& c1, const Diagram::cell_type& c2) const {
+  bool corner_spoke(const Diagram::cell_type& c1, const Diagram::cell_type& c2,
+                    Vec2* corner = nullptr) const {
     if (!c1.contains_segment() || !c2.contains_segment()) return false;
     int i = static_cast<int>(c1.source_index());
     int j = static_cast<int>(c2.source_index());
@@ -186,6 +229,7 @@ class AxisBuilder {
     const Vec2 d2 = unit(s2.b - s2.a);
     const double turn = std::atan2(cross(d1, d2), dot(d1, d2));
     if (turn <= 0.0) return false;  // reflex corners have no spokes inside
+    if (corner) *corner = s1.b;
     return std::numbers::pi - turn > kMaxTipAngleRad;
   }
 
@@ -203,15 +247,24 @@ class AxisBuilder {
       return c == 1;
     };
     next_node_ = static_cast<int>(vertices.size());
+    spokes_.assign(vertices.size(), {});
     for (std::size_t ei = 0; ei < edges.size(); ++ei) {
       const Diagram::edge_type& e = edges[ei];
       const auto ti = static_cast<std::size_t>(e.twin() - edges.data());
       if (ti < ei || !e.is_primary() || !e.is_finite()) continue;
       const Diagram::cell_type& c1 = *e.cell();
       const Diagram::cell_type& c2 = *e.twin()->cell();
-      if (corner_spoke(c1, c2)) continue;
       const Vec2 v0 = to_mm(*e.vertex0());
       const Vec2 v1 = to_mm(*e.vertex1());
+      Vec2 corner;
+      if (corner_spoke(c1, c2, &corner)) {
+        // Remember the spoke at its inner node: beads turn the corner along it.
+        const double r0 = site_distance(c1, v0), r1 = site_distance(c1, v1);
+        const Diagram::vertex_type* inner = r0 > r1 ? e.vertex0() : e.vertex1();
+        const double r = std::max(r0, r1);
+        if (r >= r_min && vertex_inside(inner)) spokes_[vertex_index(inner)].push_back({corner, r});
+        continue;
+      }
       AxisEdge ax;
       sample_edge(e, c1, c2, v0, v1, ax.pts);
       for (const Vec2& p : ax.pts) ax.radius.push_back(site_distance(c1, p));
@@ -221,6 +274,7 @@ class AxisBuilder {
       ax.n0 = static_cast<int>(vertex_index(e.vertex0()));
       ax.n1 = static_cast<int>(vertex_index(e.vertex1()));
       if (!trim(ax, r_min)) continue;
+      add_feet(ax, c1, c2);
       edges_.push_back(std::move(ax));
     }
   }
@@ -249,6 +303,19 @@ class AxisBuilder {
       }
     }
     pts.push_back(v1);
+  }
+
+  void add_feet(AxisEdge& ax, const Diagram::cell_type& c1, const Diagram::cell_type& c2) const {
+    const std::size_t m = ax.pts.size();
+    const std::size_t mid = m / 2;
+    const Vec2 dir = ax.pts[std::min(mid + 1, m - 1)] - ax.pts[mid > 0 ? mid - 1 : 0];
+    const bool c1_left = cross(dir, site_foot(c1, ax.pts[mid]) - ax.pts[mid]) >= 0.0;
+    const Diagram::cell_type& left = c1_left ? c1 : c2;
+    const Diagram::cell_type& right = c1_left ? c2 : c1;
+    for (const Vec2& p : ax.pts) {
+      ax.foot_left.push_back(site_foot(left, p));
+      ax.foot_right.push_back(site_foot(right, p));
+    }
   }
 
   // Cuts the edge where the radius drops below r_min at either end; false if nothing is left.
@@ -288,7 +355,6 @@ class AxisBuilder {
   }
 
   struct Chain {
-    AxisBranch branch;
     int start_node = -1;
     int end_node = -1;
     std::vector<std::size_t> edges;
@@ -304,7 +370,7 @@ class AxisBuilder {
     return deg;
   }
 
-  std::vector<AxisBranch> chain() {
+  std::vector<RichBranch> chain() {
     chains_.clear();
     const std::vector<int> deg = degrees();
     std::vector<std::vector<std::size_t>> incident(static_cast<std::size_t>(next_node_));
@@ -314,8 +380,10 @@ class AxisBuilder {
       incident[static_cast<std::size_t>(edges_[i].n1)].push_back(i);
     }
     std::vector<bool> used(edges_.size(), false);
+    std::vector<RichBranch> out;
     auto walk = [&](int node, std::size_t first_edge) {
       Chain c;
+      RichBranch b;
       c.start_node = node;
       std::size_t edge = first_edge;
       for (;;) {
@@ -326,25 +394,29 @@ class AxisBuilder {
         const std::size_t m = e.pts.size();
         for (std::size_t k = 0; k < m; ++k) {
           const std::size_t idx = forward ? k : m - 1 - k;
-          if (k == 0 && !c.branch.points.empty()) continue;
-          c.branch.points.push_back(e.pts[idx]);
-          c.branch.width_mm.push_back(2.0 * e.radius[idx]);
+          b.pts.push_back(e.pts[idx]);
+          b.radius.push_back(e.radius[idx]);
+          b.foot_left.push_back(forward ? e.foot_left[idx] : e.foot_right[idx]);
+          b.foot_right.push_back(forward ? e.foot_right[idx] : e.foot_left[idx]);
+          b.node.push_back(k == 0 ? node : (k + 1 == m ? (forward ? e.n1 : e.n0) : -1));
         }
         node = forward ? e.n1 : e.n0;
         if (deg[static_cast<std::size_t>(node)] != 2 || node == c.start_node) break;
         std::size_t next = edges_.size();
         for (std::size_t cand : incident[static_cast<std::size_t>(node)])
-          if (!used[cand]) { next = cand; break; }
+          if (!used[cand]) {
+            next = cand;
+            break;
+          }
         if (next == edges_.size()) break;
         edge = next;
       }
       c.end_node = node;
-      if (node == c.start_node && deg[static_cast<std::size_t>(node)] == 2) {
-        c.branch.closed = true;
-        c.branch.points.pop_back();
-        c.branch.width_mm.pop_back();
-      }
+      b.closed = node == c.start_node && deg[static_cast<std::size_t>(node)] == 2;
+      b.free_front = !b.closed && deg[static_cast<std::size_t>(c.start_node)] == 1;
+      b.free_back = !b.closed && deg[static_cast<std::size_t>(c.end_node)] == 1;
       chains_.push_back(std::move(c));
+      out.push_back(std::move(b));
     };
     for (std::size_t node = 0; node < incident.size(); ++node) {
       if (deg[node] == 2 || deg[node] == 0) continue;
@@ -353,25 +425,17 @@ class AxisBuilder {
     }
     for (std::size_t edge = 0; edge < edges_.size(); ++edge)
       if (!edges_[edge].removed && !used[edge]) walk(edges_[edge].n0, edge);
-    std::vector<AxisBranch> out;
-    free_end_.clear();
-    for (const Chain& c : chains_) {
-      out.push_back(c.branch);
-      free_end_.push_back({!c.branch.closed && deg[static_cast<std::size_t>(c.start_node)] == 1,
-                           !c.branch.closed && deg[static_cast<std::size_t>(c.end_node)] == 1});
-    }
     return out;
   }
 
   // Removes leaf branches shorter than the wall is wide (corner and noise spurs); true if any.
-  bool prune(const std::vector<AxisBranch>& branches) {
+  bool prune(const std::vector<RichBranch>& branches) {
     bool any = false;
     for (std::size_t i = 0; i < branches.size(); ++i) {
-      const auto [free0, free1] = free_end_[i];
-      if (free0 == free1) continue;  // isolated segment or inner branch
-      const double len = polyline_length(branches[i].points);
-      const double widest = *std::max_element(branches[i].width_mm.begin(),
-                                              branches[i].width_mm.end());
+      if (branches[i].free_front == branches[i].free_back) continue;  // isolated or inner
+      const double len = polyline_length(branches[i].pts);
+      const double widest =
+          2.0 * *std::max_element(branches[i].radius.begin(), branches[i].radius.end());
       if (len < widest) {
         for (std::size_t e : chains_[i].edges) edges_[e].removed = true;
         any = true;
@@ -380,48 +444,57 @@ class AxisBuilder {
     return any;
   }
 
- public:
-  std::vector<std::pair<bool, bool>> free_end_;
-
- private:
   const SkeletonOptions& options_;
   Vec2 origin_;
   std::vector<VSegment> input_;
   std::vector<Segment> segments_;
   std::vector<AxisEdge> edges_;
   std::vector<Chain> chains_;
+  std::vector<std::vector<Spoke>> spokes_;
   int next_node_ = 0;
 };
 
-void remove_duplicate_points(AxisBranch& b) {
-  Polyline pts;
-  std::vector<double> w;
-  for (std::size_t i = 0; i < b.points.size(); ++i) {
-    if (!pts.empty() && length(b.points[i] - pts.back()) < 1e-7) continue;
-    pts.push_back(b.points[i]);
-    w.push_back(b.width_mm[i]);
+AxisBranch plain(const RichBranch& r) {
+  AxisBranch b;
+  b.closed = r.closed;
+  for (std::size_t i = 0; i < r.pts.size(); ++i) {
+    if (!b.points.empty() && length(r.pts[i] - b.points.back()) < 1e-7) continue;
+    b.points.push_back(r.pts[i]);
+    b.width_mm.push_back(2.0 * r.radius[i]);
   }
-  if (b.closed && pts.size() > 1 && length(pts.back() - pts.front()) < 1e-7) {
-    pts.pop_back();
-    w.pop_back();
+  if (b.closed && b.points.size() > 1 && length(b.points.back() - b.points.front()) < 1e-7) {
+    b.points.pop_back();
+    b.width_mm.pop_back();
   }
-  b.points = std::move(pts);
-  b.width_mm = std::move(w);
+  return b;
 }
 
-// Extends a free end along its last segment by `distance_mm` (same local width).
-void extend_end(AxisBranch& b, bool at_front, double distance_mm) {
-  if (distance_mm <= 0.0 || b.points.size() < 2) return;
-  if (at_front) {
-    const Vec2 d = unit(b.points[0] - b.points[1]);
-    b.points.insert(b.points.begin(), b.points[0] + d * distance_mm);
-    b.width_mm.insert(b.width_mm.begin(), b.width_mm[0]);
-  } else {
-    const std::size_t n = b.points.size();
-    const Vec2 d = unit(b.points[n - 1] - b.points[n - 2]);
-    b.points.push_back(b.points[n - 1] + d * distance_mm);
-    b.width_mm.push_back(b.width_mm[n - 1]);
+// Extends a free end along its last step by `distance_mm`, same width, feet moved along.
+void extend_end(RichBranch& b, bool at_front, double distance_mm) {
+  const std::size_t n = b.pts.size();
+  if (distance_mm <= 0.0 || n < 2) return;
+  const std::size_t end = at_front ? 0 : n - 1;
+  // The last step of non-zero length (edge junctions repeat points).
+  std::size_t other = end;
+  for (std::size_t k = 1; k < n; ++k) {
+    other = at_front ? k : n - 1 - k;
+    if (length(b.pts[end] - b.pts[other]) > 1e-9) break;
   }
+  const Vec2 shift = unit(b.pts[end] - b.pts[other]) * distance_mm;
+  const auto at = static_cast<std::ptrdiff_t>(at_front ? 0 : n);
+  b.pts.insert(b.pts.begin() + at, b.pts[end] + shift);
+  b.radius.insert(b.radius.begin() + at, b.radius[end]);
+  b.foot_left.insert(b.foot_left.begin() + at, b.foot_left[end] + shift);
+  b.foot_right.insert(b.foot_right.begin() + at, b.foot_right[end] + shift);
+  b.node.insert(b.node.begin() + at, -1);
+}
+
+// Bead at fraction f across the wall: from the right foot (f = 0) through the axis (f = 1/2)
+// to the left foot (f = 1). On straight walls this is the plain parallel offset; around a
+// reflex corner the beads on its side arc around it at their distance from the wall.
+Vec2 across(const RichBranch& b, std::size_t i, double f) {
+  if (f <= 0.5) return b.foot_right[i] + (b.pts[i] - b.foot_right[i]) * (2.0 * f);
+  return b.pts[i] + (b.foot_left[i] - b.pts[i]) * (2.0 * f - 1.0);
 }
 
 }  // namespace
@@ -435,10 +508,12 @@ double polyline_length(const Polyline& points, bool closed) {
 
 std::vector<AxisBranch> medial_axis(const ExPolygon& region, const SkeletonOptions& options) {
   AxisBuilder builder(region, options);
-  std::vector<AxisBranch> branches = builder.run();
-  for (AxisBranch& b : branches) remove_duplicate_points(b);
-  std::erase_if(branches, [](const AxisBranch& b) { return b.points.size() < 2; });
-  return branches;
+  std::vector<AxisBranch> out;
+  for (const RichBranch& r : builder.run()) {
+    AxisBranch b = plain(r);
+    if (b.points.size() >= 2) out.push_back(std::move(b));
+  }
+  return out;
 }
 
 std::vector<SkeletonBead> make_skeleton_beads(const ExPolygons& thin,
@@ -446,55 +521,74 @@ std::vector<SkeletonBead> make_skeleton_beads(const ExPolygons& thin,
   std::vector<SkeletonBead> beads;
   for (const ExPolygon& region : thin) {
     AxisBuilder builder(region, options);
-    std::vector<AxisBranch> branches = builder.run();
-    const auto free_end = builder.free_end_;
-    for (std::size_t bi = 0; bi < branches.size(); ++bi) {
-      AxisBranch& b = branches[bi];
-      remove_duplicate_points(b);
-      if (b.points.size() < 2) continue;
-      // Bead count from the length-weighted mean width.
-      double weighted = 0.0, total = 0.0;
-      const std::size_t m = b.points.size();
-      const std::size_t segs = b.closed ? m : m - 1;
-      for (std::size_t i = 0; i < segs; ++i) {
-        const std::size_t j = (i + 1) % m;
-        const double l = length(b.points[j] - b.points[i]);
-        weighted += l * 0.5 * (b.width_mm[i] + b.width_mm[j]);
+    for (RichBranch& b : builder.run()) {
+      if (b.pts.size() < 2) continue;
+      // Bead count from the length-weighted median width (corner bulges do not count).
+      std::vector<std::pair<double, double>> width_length;
+      double total = 0.0;
+      for (std::size_t i = 0; i + 1 < b.pts.size(); ++i) {
+        const double l = length(b.pts[i + 1] - b.pts[i]);
+        width_length.push_back({b.radius[i] + b.radius[i + 1], l});
         total += l;
       }
-      const double mean_width = total > 0.0 ? weighted / total : b.width_mm[0];
-      const int n = std::clamp(static_cast<int>(std::lround(mean_width / options.bead_width_mm)),
+      if (total <= 0.0) continue;
+      std::sort(width_length.begin(), width_length.end());
+      double typical_width = width_length.back().first, acc = 0.0;
+      for (const auto& [width, l] : width_length) {
+        acc += l;
+        if (acc >= 0.5 * total) {
+          typical_width = width;
+          break;
+        }
+      }
+      const int n = std::clamp(static_cast<int>(std::lround(typical_width / options.bead_width_mm)),
                                1, std::max(options.max_beads, 1));
-      if (!b.closed) {
-        // Beads stop half their width short of an end face: the axis ends one radius short.
-        const double keep = 1.0 - 1.0 / n;
-        if (free_end[bi].first) extend_end(b, true, 0.5 * b.width_mm.front() * keep);
-        if (free_end[bi].second) extend_end(b, false, 0.5 * b.width_mm.back() * keep);
-      }
-      const std::size_t count = b.points.size();
-      std::vector<Vec2> normal(count);
-      for (std::size_t i = 0; i < count; ++i) {
-        const bool has_prev = b.closed || i > 0;
-        const bool has_next = b.closed || i + 1 < count;
-        Vec2 n_prev{}, n_next{};
-        if (has_prev) n_prev = left_normal(unit(b.points[i] - b.points[(i + count - 1) % count]));
-        if (has_next) n_next = left_normal(unit(b.points[(i + 1) % count] - b.points[i]));
-        if (!has_prev) n_prev = n_next;
-        if (!has_next) n_next = n_prev;
-        Vec2 mid = unit(n_prev + n_next);
-        if (length(mid) == 0.0) mid = n_next;
-        const double c = std::max(dot(mid, n_next), 0.5);  // miter, limited to 2×
-        normal[i] = mid * (1.0 / c);
-      }
+      // Beads stop half their width short of an end face: the axis ends one radius short.
+      const double keep = 1.0 - 1.0 / n;
+      if (b.free_front) extend_end(b, true, b.radius.front() * keep);
+      if (b.free_back) extend_end(b, false, b.radius.back() * keep);
+      const std::size_t count = b.pts.size();
       for (int k = 0; k < n; ++k) {
+        const double f = (k + 0.5) / n;
         SkeletonBead bead;
         bead.closed = b.closed;
+        auto push = [&](Vec2 p, double width) {
+          if (!bead.points.empty() && length(p - bead.points.back()) < 1e-7) return;
+          bead.points.push_back(p);
+          bead.width_mm.push_back(width);
+        };
+        // Corner points of this bead at junctions (the same node twice) with corner spokes:
+        // beads on the spoke's side turn the corner along it, at their own distance from the
+        // wall, instead of following the axis' bulge into the corner.
+        std::vector<std::vector<Vec2>> corner_at(count);
         for (std::size_t i = 0; i < count; ++i) {
-          const double w = b.width_mm[i];
-          const double offset = -0.5 * w + (k + 0.5) * w / n;
-          bead.points.push_back(b.points[i] + normal[i] * offset);
-          bead.width_mm.push_back(w / n);
+          const std::size_t j = i + 1 < count ? i + 1 : 0;
+          if ((j == 0 && !b.closed) || b.node[i] < 0 || b.node[i] != b.node[j]) continue;
+          const Vec2 v = b.pts[i];
+          const Vec2 before = b.pts[i > 0 ? i - 1 : count - 1];
+          const Vec2 after = b.pts[j + 1 < count ? j + 1 : 0];
+          for (const Spoke& sp : builder.spokes(b.node[i])) {
+            // Distance from the wall by the branch's typical width: the axis bulges at corners.
+            const bool left = cross(after - before, sp.corner - v) > 0.0;
+            const double d = (left ? 1.0 - f : f) * typical_width;
+            if (d < sp.radius) corner_at[i].push_back(sp.corner + (v - sp.corner) * (d / sp.radius));
+          }
         }
+        for (std::size_t i = 0; i < count; ++i) {
+          const std::size_t prev = i > 0 ? i - 1 : count - 1;
+          if ((i > 0 || b.closed) && !corner_at[prev].empty()) continue;  // replaced
+          if (!corner_at[i].empty()) {
+            for (const Vec2& c : corner_at[i]) push(c, typical_width / n);
+            continue;
+          }
+          push(across(b, i, f), 2.0 * b.radius[i] / n);
+        }
+        if (bead.closed && bead.points.size() > 1 &&
+            length(bead.points.back() - bead.points.front()) < 1e-7) {
+          bead.points.pop_back();
+          bead.width_mm.pop_back();
+        }
+        if (bead.points.size() < 2) continue;
         if (polyline_length(bead.points, bead.closed) < options.min_length_mm) continue;
         beads.push_back(std::move(bead));
       }

@@ -103,11 +103,12 @@ TEST_CASE("thin-wall box cross-section: closed beads that fill the 1.2 mm ring",
     lengths.push_back(polyline_length(b.points, true));
   }
   std::sort(lengths.begin(), lengths.end());
-  // Corners are rounded by the medial axis: the inner bead runs up to 2 % long.
-  CHECK(lengths[0] == Approx(4 * 38.0).epsilon(0.02));
-  CHECK(lengths[1] == Approx(4 * 38.8).epsilon(0.01));
-  CHECK(lengths[2] == Approx(4 * 39.6).epsilon(0.01));
-  CHECK(bead_area(beads) == Approx(area(ring)).epsilon(0.01));
+  // Outer and middle beads turn sharp corners along the corner spokes; the inner bead arcs
+  // around the hole's corners at its 0.2 mm distance.
+  CHECK(lengths[0] == Approx(4 * 37.6 + 2 * M_PI * 0.2).epsilon(0.002));
+  CHECK(lengths[1] == Approx(4 * 38.8).epsilon(0.002));
+  CHECK(lengths[2] == Approx(4 * 39.6).epsilon(0.001));
+  CHECK(bead_area(beads) == Approx(area(ring)).epsilon(0.005));
 }
 
 TEST_CASE("two hollow squares cross-section: two closed beads per square",
