@@ -206,10 +206,18 @@ void Canvas::draw_line(Vec2 a, Vec2 b, double width_px, Rgb color) {
   const double half = 0.5 * width_px;
   const std::array<Vec2, 2> ends{a, b};
   const PixelBox box = box_of(ends, half + 1.0, width(), height());
+  const Vec2 ab = b - a;
+  const double len2 = dot(ab, ab);
+  const double inv_len2 = len2 > 0 ? 1.0 / len2 : 0.0;
+  const double reach = half + 0.5;  // beyond this distance the coverage is 0
   for (int y = box.y0; y < box.y1; ++y)
     for (int x = box.x0; x < box.x1; ++x) {
-      const double d = distance_to_segment({x + 0.5, y + 0.5}, a, b);
-      blend_pixel(x, y, color, std::clamp(half + 0.5 - d, 0.0, 1.0));
+      const Vec2 ap{x + 0.5 - a.x, y + 0.5 - a.y};
+      const double t = std::clamp(dot(ap, ab) * inv_len2, 0.0, 1.0);
+      const Vec2 off = ap - ab * t;
+      const double d2 = dot(off, off);
+      if (!(d2 < reach * reach)) continue;
+      blend_pixel(x, y, color, std::min(reach - std::sqrt(d2), 1.0));
     }
 }
 
