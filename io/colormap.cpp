@@ -56,7 +56,17 @@ Rgb sample(const std::array<Anchor, N>& table, double t) {
   return {channel(a.r, b.r), channel(a.g, b.g), channel(a.b, b.b)};
 }
 
-std::string tick_label(double v, int decimals) { return format_fixed(v, std::clamp(decimals, 0, 9)); }
+// Signed scales label positive ticks with '+', so they cannot be mistaken for the tick marks.
+std::string tick_label(const ColorScale& scale, double v, int decimals) {
+  std::string s = format_fixed(v, std::clamp(decimals, 0, 9));
+  if (scale.min_value < 0 && s.front() != '-' && s.find_first_not_of("0.") != std::string::npos)
+    s.insert(s.begin(), '+');
+  return s;
+}
+
+// Tick mark from the bar's right edge, then a gap, then the label.
+constexpr int kTickLength = 3;
+constexpr int kLabelOffset = kTickLength + 4;
 
 }  // namespace
 
@@ -89,9 +99,9 @@ int legend_width_px(const ColorScale& scale, const LegendOptions& options) {
   int widest = 0;
   for (int i = 0; i < ticks; ++i) {
     const double v = scale.min_value + (scale.max_value - scale.min_value) * i / (ticks - 1);
-    widest = std::max(widest, Canvas::text_width(tick_label(v, options.decimals), options.font_scale));
+    widest = std::max(widest, Canvas::text_width(tick_label(scale, v, options.decimals), options.font_scale));
   }
-  const int bar_and_ticks = options.bar_width_px + 4 + 2;
+  const int bar_and_ticks = options.bar_width_px + kLabelOffset;
   return std::max(bar_and_ticks + widest, Canvas::text_width(options.label, options.font_scale));
 }
 
@@ -118,8 +128,9 @@ void draw_legend(Canvas& canvas, int x, int y, int height_px, const ColorScale& 
     const double t = static_cast<double>(i) / (ticks - 1);
     const double v = scale.min_value + (scale.max_value - scale.min_value) * t;
     const int ty = y + static_cast<int>(std::lround((1.0 - t) * (height_px - 1)));
-    canvas.fill_rect(x + bar_w + 1, ty, x + bar_w + 5, ty + 1, ink);
-    canvas.draw_text(x + bar_w + 6, ty - glyph_h / 2, tick_label(v, options.decimals), ink, fs);
+    canvas.fill_rect(x + bar_w + 1, ty, x + bar_w + 1 + kTickLength, ty + 1, ink);
+    canvas.draw_text(x + bar_w + kLabelOffset, ty - glyph_h / 2, tick_label(scale, v, options.decimals),
+                     ink, fs);
   }
   if (!options.label.empty())
     canvas.draw_text(x, y - 3 - glyph_h - glyph_h / 2, options.label, ink, fs);

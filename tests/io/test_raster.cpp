@@ -162,7 +162,7 @@ TEST_CASE("Legend bar: max at the top, min at the bottom, labelled ticks", "[io]
   opts.ticks = 6;
   opts.decimals = 1;
   const int w = io::legend_width_px(scale, opts);
-  CHECK(w == opts.bar_width_px + 6 + io::Canvas::text_width("1.0"));
+  CHECK(w == opts.bar_width_px + 7 + io::Canvas::text_width("1.0"));
   io::Canvas c(80, 140, kWhite);
   io::draw_legend(c, 10, 20, 100, scale, opts);
   CHECK(c.pixel(15, 20) == scale(1.5 - 0.5 * 0.5 / 100));
@@ -174,8 +174,18 @@ TEST_CASE("Legend bar: max at the top, min at the bottom, labelled ticks", "[io]
   // Tick labels to the right of the bar: some ink in the label column at the top tick.
   int dark = 0;
   for (int y = 14; y < 27; ++y)
-    for (int x = 10 + opts.bar_width_px + 6; x < 10 + w; ++x) dark += c.pixel(x, y) == kBlack;
+    for (int x = 10 + opts.bar_width_px + 7; x < 10 + w; ++x) dark += c.pixel(x, y) == kBlack;
   CHECK(dark > 5);
+  // Signed scales mark positive ticks with '+': the top label of [-2, 2] starts with a '+'
+  // glyph (its centre column is inked on glyph row 1, where a '2' has a gap).
+  io::LegendOptions signed_opts;
+  signed_opts.decimals = 1;
+  io::Canvas s(80, 140, kWhite);
+  io::draw_legend(s, 10, 20, 100, io::signed_distance_scale(2.0), signed_opts);
+  const int label_x = 10 + signed_opts.bar_width_px + 7;
+  CHECK(s.pixel(label_x + 2, 20 - 3 + 1) == kBlack);
+  CHECK(s.pixel(label_x + 2, 119 - 3 + 1) == kWhite);  // bottom label "-2.0": a bare minus
+  CHECK(s.pixel(label_x + 2, 119 - 3 + 3) == kBlack);
 
   // Same drawing calls, same PNG bytes.
   io::Canvas d(80, 140, kWhite);
