@@ -114,16 +114,22 @@ std::string line_column_text(std::string_view text, std::size_t offset) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Pre-scan: nesting depth and duplicate keys, before nlohmann builds the document. JSON itself
-// is checked by nlohmann afterwards, so this scanner is lenient about everything else.
+// Pre-scan: nesting depth and duplicate keys, before nlohmann builds the document, and where
+// each key and array element starts (so later errors can name a line). JSON itself is checked by
+// nlohmann afterwards, so this scanner is lenient about everything else.
 
-void prescan(std::string_view text, const std::string& source, int max_depth) {
+using PositionMap = std::map<std::string, std::size_t>;  // JSON path → byte offset
+
+PositionMap prescan(std::string_view text, const std::string& source, int max_depth) {
+  constexpr std::size_t kMaxPositions = 200000;  // beyond this, errors name no line
   struct Frame {
     bool object = false;
     std::set<std::string> keys;
     std::string key;
     long index = 0;
+    bool element_seen = false;  // arrays: the current element's first character was recorded
   };
+  PositionMap positions;
   std::vector<Frame> stack;
   auto path_of = [&](std::size_t frames) {
     std::string p;
@@ -139,11 +145,17 @@ void prescan(std::string_view text, const std::string& source, int max_depth) {
   };
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
+    if (c == ' ' || c == '\t' || c == '\n' || c == '\r') continue;
+    if (!stack.empty() && !stack.back().object && !stack.back().element_seen && c != ',' &&
+        c != ']') {
+      stack.back().element_seen = true;
+      if (positions.size() < kMaxPositions) positions.emplace(path_of(stack.size()), i);
+    }
     if (c == '"') {
       const std::size_t start = i + 1;
       std::size_t j = start;
       while (j < text.size() && text[j] != '"') j += (text[j] == '\\') ? 2 : 1;
-      if (j >= text.size()) return;  // unterminated: nlohmann reports it
+      if (j >= text.size()) return positions;  // unterminated: nlohmann reports it
       std::string s(text.substr(start, j - start));
       std::size_t k = j + 1;
       while (k < text.size() && (text[k] == ' ' || text[k] == '\t' || text[k] == '\n' || text[k] == '\r'))
@@ -154,6 +166,7 @@ void prescan(std::string_view text, const std::string& source, int max_depth) {
         if (!top.keys.insert(s).second)
           throw InputError(source, path_of(stack.size()),
                            "key appears twice in the same object (" + line_column_text(text, i) + ")");
+        if (positions.size() < kMaxPositions) positions.emplace(path_of(stack.size()), i);
       }
       i = j;
     } else if (c == '{' || c == '[') {
@@ -166,9 +179,13 @@ void prescan(std::string_view text, const std::string& source, int max_depth) {
     } else if (c == '}' || c == ']') {
       if (!stack.empty()) stack.pop_back();
     } else if (c == ',') {
-      if (!stack.empty() && !stack.back().object) ++stack.back().index;
+      if (!stack.empty() && !stack.back().object) {
+        ++stack.back().index;
+        stack.back().element_seen = false;
+      }
     }
   }
+  return positions;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -178,9 +195,25 @@ struct Context {
   std::string source;
   std::filesystem::path folder;
   JobParseOptions options;
+  std::string_view text;
+  const PositionMap* positions = nullptr;
 
+  /// Throws InputError(source, path, message + " (line L, column C)"), the place being that of
+  /// `path` or of its nearest ancestor found in the text.
   [[noreturn]] void fail(const std::string& path, const std::string& message) const {
-    throw InputError(source, path, message);
+    std::string where;
+    if (positions) {
+      std::string p = path;
+      while (!p.empty()) {
+        if (const auto it = positions->find(p); it != positions->end()) {
+          where = " (" + line_column_text(text, it->second) + ")";
+          break;
+        }
+        const std::size_t cut = p.find_last_of(".[");
+        p = cut == std::string::npos ? std::string() : p.substr(0, cut);
+      }
+    }
+    throw InputError(source, path, message + where);
   }
 };
 
@@ -854,7 +887,7 @@ Job parse_job(std::string_view text, const std::string& source,
               const std::filesystem::path& folder, const JobParseOptions& options) {
   if (text.size() > options.max_bytes)
     throw InputError(source, "", "job file is larger than " + std::to_string(options.max_bytes) + " bytes");
-  prescan(text, source, options.max_depth);
+  const PositionMap positions = prescan(text, source, options.max_depth);
   Json root;
   try {
     root = Json::parse(text.begin(), text.end());
@@ -872,7 +905,7 @@ Job parse_job(std::string_view text, const std::string& source,
     throw InputError(source, "", "JSON error: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
   }
 
-  Context ctx{source, folder, options};
+  Context ctx{source, folder, options, text, &positions};
   ObjectReader r(ctx, root, "",
                  {"version", "name", "description", "parts", "process", "output", "fields",
                   "channels"},

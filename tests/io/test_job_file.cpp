@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -284,7 +285,32 @@ TEST_CASE("Invalid jobs name the JSON path at fault", "[io][job]") {
     CHECK(field == c.field);
     CHECK(message.find(c.message) != std::string::npos);
     CHECK(message.rfind("job.json: " + std::string(c.field) + ": ", 0) == 0);
+    CHECK(message.find("(line ") != std::string::npos);  // every error also names a line
   }
+}
+
+TEST_CASE("Job errors name the line of the offending key", "[io][job]") {
+  JobFolder folder;
+  Json j = emboss_job();
+  j["parts"][1]["transform"]["scale"] = 0;
+  const std::string text = j.dump(2);
+  const std::size_t at = text.find("\"scale\": 0");
+  REQUIRE(at != std::string::npos);
+  const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n');
+  const std::size_t column = at - text.rfind('\n', at);
+  const std::string message = message_of([&] { folder.parse_text(text); });
+  CHECK(message.find("(line " + std::to_string(line) + ", column " + std::to_string(column) + ")") !=
+        std::string::npos);
+
+  // A missing key names its object's line; an array element names its own line.
+  j = emboss_job();
+  j["parts"][2].erase("mesh");
+  const std::string text2 = j.dump(2);
+  std::size_t third = text2.find("\"name\": \"zone\"");
+  third = text2.rfind('{', third);
+  const auto line2 = 1 + std::count(text2.begin(), text2.begin() + static_cast<std::ptrdiff_t>(third), '\n');
+  CHECK(message_of([&] { folder.parse_text(text2); }).find("(line " + std::to_string(line2) + ",") !=
+        std::string::npos);
 }
 
 TEST_CASE("Job syntax errors give line and column; hostile files fail cleanly", "[io][job]") {
