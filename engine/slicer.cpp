@@ -159,12 +159,24 @@ void close_open_chains(std::vector<Polygon>& chains, double tol, std::vector<Pol
     double d;
     std::uint32_t tail, head;
   };
+  // Candidate links within tol: heads sorted by x, a window search per tail (a broken mesh
+  // can leave thousands of chains on a layer; all pairs would be quadratic).
+  std::vector<std::uint32_t> by_x(m);
+  std::iota(by_x.begin(), by_x.end(), 0u);
+  std::sort(by_x.begin(), by_x.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const double xa = chains[a].front().x, xb = chains[b].front().x;
+    return xa != xb ? xa < xb : a < b;
+  });
   std::vector<Link> links;
-  for (std::uint32_t i = 0; i < m; ++i)
-    for (std::uint32_t j = 0; j < m; ++j) {
-      const double d = length(chains[j].front() - chains[i].back());
-      if (d <= tol) links.push_back({d, i, j});
+  for (std::uint32_t i = 0; i < m; ++i) {
+    const Vec2 tail = chains[i].back();
+    auto it = std::lower_bound(by_x.begin(), by_x.end(), tail.x - tol,
+                               [&](std::uint32_t j, double x) { return chains[j].front().x < x; });
+    for (; it != by_x.end() && chains[*it].front().x <= tail.x + tol; ++it) {
+      const double d = length(chains[*it].front() - tail);
+      if (d <= tol) links.push_back({d, i, *it});
     }
+  }
   std::sort(links.begin(), links.end(), [](const Link& a, const Link& b) {
     if (a.d != b.d) return a.d < b.d;
     if (a.tail != b.tail) return a.tail < b.tail;

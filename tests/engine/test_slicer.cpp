@@ -499,3 +499,22 @@ TEST_CASE("a flipped face breaks chains that are then closed", "[engine][slicer]
   CHECK(stack.report.open_loops_closed > 0);
   CHECK(stack.report.open_loops_dropped == 0);
 }
+
+TEST_CASE("an unwelded triangle soup is rebuilt by closing gaps of zero", "[engine][slicer]") {
+  const TriangleMesh welded = make_sphere(6.0, 16, 24);
+  TriangleMesh soup;
+  for (const auto& f : welded.faces) {
+    const auto base = static_cast<std::uint32_t>(soup.vertices.size());
+    for (std::uint32_t v : f) soup.vertices.push_back(welded.vertices[v]);
+    soup.faces.push_back({base, base + 1, base + 2});
+  }
+  SliceOptions opt = with_height(0.4);
+  opt.close_gap_mm = 1e-9;
+  const LayerStack a = slice_mesh(welded, opt);
+  const LayerStack b = slice_mesh(soup, opt);
+  REQUIRE(a.layers.size() == b.layers.size());
+  for (std::size_t i = 0; i < a.layers.size(); ++i)
+    CHECK(area(b.layers[i].polygons) == Approx(area(a.layers[i].polygons)).epsilon(kAreaTol));
+  CHECK(b.report.open_loops_closed > 24 * a.layers.size() / 2);
+  CHECK(b.report.open_loops_dropped == 0);
+}
