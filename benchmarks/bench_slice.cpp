@@ -51,8 +51,18 @@ void BM_SliceBenchySeq(benchmark::State& state) {
 void BM_SliceBenchyPar(benchmark::State& state) {
   slice_benchy(state, vgrade::ExecutionPolicy::Par);
 }
-BENCHMARK(BM_SliceBenchySeq)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
-BENCHMARK(BM_SliceBenchyPar)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+// Process CPU time (all threads) next to wall time: on a shared, loaded machine the CPU column
+// is the better estimate of what an idle machine's wall time would be.
+BENCHMARK(BM_SliceBenchySeq)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime()
+    ->MinTime(1.0);
+BENCHMARK(BM_SliceBenchyPar)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime()
+    ->MinTime(1.0);
 
 /// The loop → ExPolygons step alone, on a fine circle with a hole (a typical hull layer).
 void BM_UnionRings(benchmark::State& state) {
@@ -73,21 +83,26 @@ class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& run : runs)
-      if (run.run_type == Run::RT_Iteration) real_ms_[run.benchmark_name()] =
-          run.GetAdjustedRealTime();
+      if (run.run_type == Run::RT_Iteration) {
+        real_ms_[run.run_name.function_name] = run.GetAdjustedRealTime();
+        cpu_ms_[run.run_name.function_name] = run.GetAdjustedCPUTime();
+      }
     ConsoleReporter::ReportRuns(runs);
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    const auto seq = real_ms_.find("BM_SliceBenchySeq/min_time:1.000/real_time");
-    const auto par = real_ms_.find("BM_SliceBenchyPar/min_time:1.000/real_time");
-    if (seq != real_ms_.end() && par != real_ms_.end() && par->second > 0)
-      std::printf("slice benchy_80k @ 0.2 mm: sequential %.1f ms, parallel %.1f ms, ratio %.2fx\n",
-                  seq->second, par->second, seq->second / par->second);
+    const char* seq = "BM_SliceBenchySeq";
+    const char* par = "BM_SliceBenchyPar";
+    if (!real_ms_.count(seq) || !real_ms_.count(par) || real_ms_[par] <= 0) return;
+    std::printf(
+        "slice benchy_80k @ 0.2 mm: wall seq %.1f ms, par %.1f ms, seq/par %.2fx; "
+        "process CPU seq %.1f ms, par %.1f ms\n",
+        real_ms_[seq], real_ms_[par], real_ms_[seq] / real_ms_[par], cpu_ms_[seq], cpu_ms_[par]);
   }
 
  private:
   std::map<std::string, double> real_ms_;
+  std::map<std::string, double> cpu_ms_;
 };
 
 }  // namespace
