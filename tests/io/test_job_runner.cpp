@@ -1,0 +1,211 @@
+// End-to-end checks of a job: the field-based emboss splits against an exact polygon oracle,
+// the ORNL output format, determinism and no partial output.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "core/parallel.hpp"
+#include "engine/placement.hpp"
+#include "engine/polygon_ops.hpp"
+#include "engine/slicer.hpp"
+#include "io/atomic_file.hpp"
+#include "io/gcode_reader.hpp"
+#include "io/job_file.hpp"
+#include "io/job_runner.hpp"
+#include "test_support.hpp"
+
+using namespace vgrade;
+
+namespace {
+
+io::Job wall_job(double voxel_mm) {
+  io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
+  job.process.min_segment_mm = 0.0;  // keep every split where the field puts it
+  job.sdf.voxel_mm = voxel_mm;
+  return job;
+}
+
+double distance_to_rings(Vec2 p, const ExPolygons& polys) {
+  double best = INFINITY;
+  auto ring = [&](const Polygon& r) {
+    for (std::size_t i = 0, j = r.size() - 1; i < r.size(); j = i++) {
+      const Vec2 a = r[j], b = r[i], ab = b - a;
+      const double t = std::clamp(dot(p - a, ab) / std::max(dot(ab, ab), 1e-300), 0.0, 1.0);
+      best = std::min(best, length(p - (a + ab * t)));
+    }
+  };
+  for (const ExPolygon& e : polys) {
+    ring(e.contour);
+    for (const Polygon& h : e.holes) ring(h);
+  }
+  return best;
+}
+
+struct OracleResult {
+  std::size_t change_points = 0;
+  std::size_t points_within_half_voxel_in_plane = 0;
+  double worst_point_error = 0.0;
+  double worst_layer_length_error = 0.0;
+  std::size_t crossings = 0;
+};
+
+/// Compares the graded ESP splits with the leaf's exact cross-sections at each layer's cut.
+OracleResult compare_with_exact(const io::JobResult& r, std::size_t leaf_index,
+                                double half_voxel) {
+  const LayerStack leaf = slice_mesh_at_layers(r.parts[leaf_index].mesh, r.stack);
+  const int esp = r.graded.channels.index_of("esp");
+  REQUIRE(esp >= 0);
+  OracleResult out;
+  for (std::size_t li = 0; li < r.graded.layers.size(); ++li) {
+    const LayerToolpaths& l = r.graded.layers[li];
+    const ExPolygons& cut = leaf.layers[li].polygons;
+    double graded_inside = 0.0;
+    for (const Path& p : l.paths) {
+      if (p.kind == PathKind::Travel) continue;
+      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
+        const std::size_t i = p.first + k;
+        if (l.channel(i, static_cast<std::size_t>(esp)) > 1.25f)
+          graded_inside += length(l.points[i + 1] - l.points[i]);
+        if (k > 0 && l.channel(i, esp) != l.channel(i - 1, esp)) {
+          ++out.change_points;
+          // In the layer plane, against the exact cross-section at the layer's cut ...
+          const double e = distance_to_rings(l.points[i], cut);
+          if (e <= half_voxel) ++out.points_within_half_voxel_in_plane;
+          // ... and in 3D, against the child's surface (what a distance field resolves: where
+          // the surface runs nearly parallel to the layers, a sub-voxel error in z moves the
+          // in-plane crossing much further).
+          const Vec3 m = r.graded.to_machine.apply(
+              {l.points[i].x, l.points[i].y, l.z_mm - 0.5 * l.height_mm});
+          const auto near = closest_point(r.parts[leaf_index].mesh, m);
+          REQUIRE(near);
+          out.worst_point_error = std::max(out.worst_point_error, near->distance);
+        }
+      }
+    }
+    // Exact: clip the planned (unsplit) paths against the cross-section.
+    const LayerToolpaths& planned = r.planned.layers[li];
+    std::vector<Polyline> lines;
+    for (const Path& p : planned.paths)
+      if (p.kind != PathKind::Travel)
+        lines.emplace_back(planned.points.begin() + p.first,
+                           planned.points.begin() + p.first + p.count);
+    double exact_inside = 0.0;
+    const auto inside = clip_polylines_inside(lines, cut);
+    for (const Polyline& pl : inside) {
+      for (std::size_t k = 0; k + 1 < pl.size(); ++k) exact_inside += length(pl[k + 1] - pl[k]);
+    }
+    out.crossings += 2 * inside.size();
+    out.worst_layer_length_error = std::max(
+        out.worst_layer_length_error,
+        std::fabs(graded_inside - exact_inside) / std::max<std::size_t>(1, 2 * inside.size()));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("emboss splits agree with exact polygon clipping within half a voxel",
+          "[io][run][emboss]") {
+  for (double voxel : {0.25, 0.1}) {
+    INFO("voxel " << voxel);
+    const io::Job job = wall_job(voxel);
+    const io::JobResult r = io::compute_job(job);
+    REQUIRE(r.stack.layers.size() == 94);
+    const OracleResult o =
+        compare_with_exact(r, static_cast<std::size_t>(job.find_part("leaf")), 0.5 * voxel);
+    CHECK(o.change_points > 100);
+    CHECK(o.points_within_half_voxel_in_plane >= o.change_points * 97 / 100);
+    CHECK(o.crossings > 100);
+    CHECK(o.worst_point_error <= 0.5 * voxel);
+    // Per crossing, the modulated length differs from the exact one by at most half a voxel.
+    CHECK(o.worst_layer_length_error <= 0.5 * voxel);
+  }
+}
+
+TEST_CASE("the wall is two open skeleton beads per layer and the G-code is ORNL-style",
+          "[io][run][emboss]") {
+  const io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
+  const auto dir = test::scratch_dir("run-wall");
+  io::RunOptions options;
+  options.output_dir = dir;
+  const io::RunSummary s = io::run_job(job, options);
+  CHECK(s.layers == 94);
+  const io::JobResult r = io::compute_job(job);
+  for (const LayerToolpaths& l : r.planned.layers) {
+    std::size_t beads = 0;
+    for (const Path& p : l.paths) {
+      if (p.kind == PathKind::Travel) continue;
+      CHECK(p.kind == PathKind::Skeleton);
+      CHECK_FALSE(p.closed);
+      ++beads;
+    }
+    CHECK(beads == 2);
+  }
+  const std::string text = io::read_file(dir / "emboss-wall.gcode");
+  const io::GcodeProgram program = io::parse_gcode(text);
+  CHECK(io::layer_count(program) == 94);
+  // Every deposition move ends in " ESP1.00" or " ESP1.50", as ORNL Slicer 2 wrote them.
+  const std::regex ornl(R"(^G1 X-?\d+\.\d{3} Y-?\d+\.\d{3} Z\d+\.\d{3}( F\d+)? ESP1\.(00|50)$)");
+  std::istringstream lines(text);
+  std::string line;
+  std::size_t g1 = 0, raised = 0;
+  while (std::getline(lines, line)) {
+    if (line.rfind("G1 ", 0) != 0) continue;
+    ++g1;
+    CHECK(std::regex_match(line, ornl));
+    if (line.size() > 7 && line.compare(line.size() - 7, 7, "ESP1.50") == 0) ++raised;
+  }
+  std::size_t deposition_segments = 0;
+  for (const auto& l : r.graded.layers)
+    for (const auto& p : l.paths)
+      if (p.kind != PathKind::Travel) deposition_segments += p.segment_count();
+  CHECK(g1 == deposition_segments);
+  CHECK(raised > 100);
+  CHECK(std::filesystem::exists(dir / "report.json"));
+  CHECK(std::filesystem::exists(dir / "previews" / "emboss_map_leaf.png"));
+}
+
+TEST_CASE("a job's outputs are byte-identical at 1, 2 and 8 threads", "[io][run][determinism]") {
+  const io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
+  std::vector<std::string> gcode, report, map;
+  for (int threads : {1, 2, 8}) {
+    ThreadLimit limit(threads);
+    const auto dir = test::scratch_dir("run-threads");
+    io::RunOptions options;
+    options.output_dir = dir;
+    io::run_job(job, options);
+    gcode.push_back(io::read_file(dir / "emboss-wall.gcode"));
+    report.push_back(io::read_file(dir / "report.json"));
+    map.push_back(io::read_file(dir / "previews" / "emboss_map_leaf.png"));
+  }
+  CHECK(gcode[0] == gcode[1]);
+  CHECK(gcode[0] == gcode[2]);
+  CHECK(report[0] == report[1]);
+  CHECK(report[0] == report[2]);
+  CHECK(map[0] == map[1]);
+  CHECK(map[0] == map[2]);
+}
+
+TEST_CASE("a child that misses its parent is an input error naming the part", "[io][run]") {
+  io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
+  const int leaf = job.find_part("leaf");
+  job.parts[static_cast<std::size_t>(leaf)].place.reset();
+  job.parts[static_cast<std::size_t>(leaf)].transform.translate_mm = {1000, 0, 0};
+  try {
+    io::compute_job(job);
+    FAIL("expected an InputError");
+  } catch (const InputError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("parts[1]"));
+    CHECK_THAT(e.what(), Catch::Contains("does not touch build part 'wall'"));
+  }
+}
+
+TEST_CASE("a ray that misses is an input error", "[io][run]") {
+  io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
+  auto& place = *job.parts[static_cast<std::size_t>(job.find_part("leaf"))].place;
+  place.ray_direction = Vec3{0, -1, 0};
+  CHECK_THROWS_WITH(io::compute_job(job), Catch::Contains("parts[1].place.ray"));
+}
