@@ -14,12 +14,31 @@ namespace {
 // i.e. its height is under 1e-10 of its longest edge.
 constexpr double kDegenerateRatio = 1e-10;
 
-// One face's use of an edge, filed under the edge's smaller vertex.
-struct EdgeUse {
-  std::uint32_t hi;    // the edge's larger vertex index
-  std::uint32_t face;  // the face that uses it
-  bool forward;        // the face runs lo → hi
-};
+// One face's use of an edge, filed under the edge's smaller vertex `lo`, packed so that plain
+// integer order sorts by the other vertex, then by face: (hi << 32) | (face << 1) | (lo → hi).
+using EdgeUse = std::uint64_t;
+constexpr EdgeUse make_use(std::uint32_t hi, std::uint32_t face, bool forward) {
+  return (EdgeUse{hi} << 32) | (EdgeUse{face} << 1) | EdgeUse{forward};
+}
+constexpr std::uint32_t use_hi(EdgeUse u) { return static_cast<std::uint32_t>(u >> 32); }
+constexpr std::uint32_t use_face(EdgeUse u) {
+  return static_cast<std::uint32_t>(u >> 1) & 0x7fffffffu;
+}
+constexpr bool use_forward(EdgeUse u) { return (u & 1u) != 0; }
+
+// Buckets hold a vertex's valence (about 6): insertion sort beats std::sort's overhead there.
+void sort_small(EdgeUse* begin, EdgeUse* end) {
+  if (end - begin > 32) {
+    std::sort(begin, end);
+    return;
+  }
+  for (EdgeUse* i = begin + 1; i < end; ++i) {
+    const EdgeUse x = *i;
+    EdgeUse* j = i;
+    for (; j > begin && *(j - 1) > x; --j) *j = *(j - 1);
+    *j = x;
+  }
+}
 
 class UnionFind {
  public:
@@ -53,6 +72,8 @@ MeshInfo analyze_mesh(const TriangleMesh& mesh) {
   info.vertices = mesh.vertices.size();
   info.bbox = mesh.bbox();
   const std::size_t n_vertices = mesh.vertices.size();
+  if (mesh.faces.size() >= (std::size_t{1} << 31))
+    throw InternalError("analyze_mesh: more than 2^31 faces");
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     for (std::uint32_t v : mesh.faces[f]) {
       if (v >= n_vertices) {
@@ -86,8 +107,7 @@ MeshInfo analyze_mesh(const TriangleMesh& mesh) {
       ++info.degenerate_faces;
       continue;
     }
-    const double longest2 =
-        std::max({dot(b - a, b - a), dot(c - b, c - b), dot(a - c, a - c)});
+    const double longest2 = std::max({dot(b - a, b - a), dot(c - b, c - b), dot(a - c, a - c)});
     if (twice_area <= kDegenerateRatio * longest2) ++info.degenerate_faces;
     for (int k = 0; k < 3; ++k) ++bucket_start[std::min(face[k], face[(k + 1) % 3]) + 1];
   }
@@ -105,21 +125,19 @@ MeshInfo analyze_mesh(const TriangleMesh& mesh) {
       const std::uint32_t from = face[k];
       const std::uint32_t to = face[(k + 1) % 3];
       const std::uint32_t lo = std::min(from, to);
-      uses[fill[lo]++] = {std::max(from, to), static_cast<std::uint32_t>(f), from < to};
+      uses[fill[lo]++] = make_use(std::max(from, to), static_cast<std::uint32_t>(f), from < to);
     }
   }
 
   UnionFind groups(mesh.faces.size());
   for (std::size_t v = 0; v < n_vertices; ++v) {
-    const auto begin = uses.begin() + bucket_start[v];
-    const auto end = uses.begin() + bucket_start[v + 1];
-    std::sort(begin, end, [](const EdgeUse& x, const EdgeUse& y) {
-      return x.hi != y.hi ? x.hi < y.hi : x.face < y.face;
-    });
-    for (auto i = begin; i != end;) {
-      auto j = i + 1;
-      while (j != end && j->hi == i->hi) {
-        groups.unite(i->face, j->face);
+    EdgeUse* const begin = uses.data() + bucket_start[v];
+    EdgeUse* const end = uses.data() + bucket_start[v + 1];
+    sort_small(begin, end);
+    for (EdgeUse* i = begin; i != end;) {
+      EdgeUse* j = i + 1;
+      while (j != end && use_hi(*j) == use_hi(*i)) {
+        groups.unite(use_face(*i), use_face(*j));
         ++j;
       }
       const auto count = j - i;
@@ -127,7 +145,7 @@ MeshInfo analyze_mesh(const TriangleMesh& mesh) {
       if (count == 1) {
         ++info.boundary_edges;
       } else if (count == 2) {
-        if (i->forward == (i + 1)->forward) ++info.inconsistent_edges;
+        if (use_forward(*i) == use_forward(*(i + 1))) ++info.inconsistent_edges;
       } else {
         ++info.non_manifold_edges;
       }

@@ -16,16 +16,16 @@ namespace vgrade::io {
 /// collapsed faces (a vertex index repeated) count as degenerate and take no part in edges or
 /// components.
 struct MeshInfo {
-  std::size_t triangles = 0;           ///< faces in the mesh
-  std::size_t vertices = 0;            ///< vertices in the mesh
-  std::size_t edges = 0;               ///< distinct undirected edges
-  BBox3 bbox;                          ///< axis-aligned bounds, mm (empty for an empty mesh)
-  double volume_mm3 = 0.0;             ///< signed volume (divergence theorem), mm³; < 0 if inverted
-  double area_mm2 = 0.0;               ///< total surface area, mm²
-  std::size_t components = 0;          ///< groups of faces connected through shared edges
-  std::size_t boundary_edges = 0;      ///< edges used by exactly one face
+  std::size_t triangles = 0;       ///< faces in the mesh
+  std::size_t vertices = 0;        ///< vertices in the mesh
+  std::size_t edges = 0;           ///< distinct undirected edges
+  BBox3 bbox;                      ///< axis-aligned bounds, mm (empty for an empty mesh)
+  double volume_mm3 = 0.0;         ///< signed volume (divergence theorem), mm³; < 0 if inverted
+  double area_mm2 = 0.0;           ///< total surface area, mm²
+  std::size_t components = 0;      ///< groups of faces connected through shared edges
+  std::size_t boundary_edges = 0;  ///< edges used by exactly one face
   std::size_t non_manifold_edges = 0;  ///< edges used by more than two faces
-  std::size_t degenerate_faces = 0;    ///< repeated vertex or area ≈ 0 (relative to edge length²)
+  std::size_t degenerate_faces = 0;  ///< repeated vertex or area ≈ 0 (relative to edge length²)
   std::size_t inconsistent_edges = 0;  ///< two-face edges whose faces run it the same direction
   bool watertight = false;             ///< no boundary and no non-manifold edges (and not empty)
   bool inverted = false;               ///< volume < 0: normals point inwards

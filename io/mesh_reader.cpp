@@ -9,7 +9,6 @@
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
 #include <OpenMesh/Core/System/omstream.hh>
-
 #include <algorithm>
 #include <bit>
 #include <cctype>
@@ -216,9 +215,9 @@ TriangleMesh finish(const std::string& file, const std::string& format, Soup sou
                     MeshReadReport& report) {
   for (std::size_t i = 0; i < soup.points.size(); ++i) {
     if (!finite(soup.points[i])) {
-      throw InputError(file, "vertex " + std::to_string(i + 1),
-                       "non-finite coordinate (" + coord_text(first_nonfinite(soup.points[i])) +
-                           ")");
+      throw InputError(
+          file, "vertex " + std::to_string(i + 1),
+          "non-finite coordinate (" + coord_text(first_nonfinite(soup.points[i])) + ")");
     }
   }
   if (soup.triangles.empty()) {
@@ -284,7 +283,9 @@ class LineReader {
   std::string where() const { return "line " + std::to_string(line_number_); }
 
  private:
-  static bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+  static bool is_blank(char c) {
+    return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+  }
   std::string_view text_;
   std::string_view line_;
   std::size_t pos_ = 0;
@@ -335,7 +336,8 @@ long long parse_integer(const std::string& file, const LineReader& lines, std::s
 bool equals_ignoring_case(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
+    if (std::tolower(static_cast<unsigned char>(a[i])) !=
+        std::tolower(static_cast<unsigned char>(b[i])))
       return false;
   return true;
 }
@@ -376,8 +378,7 @@ Soup parse_ascii_stl(const std::string& file, std::string_view text) {
         ++solids;
         break;  // the rest of the line is the solid's name
       } else if (equals_ignoring_case(t, "endsolid")) {
-        if (!in_solid || in_loop)
-          throw InputError(file, lines.where(), "unexpected 'endsolid'");
+        if (!in_solid || in_loop) throw InputError(file, lines.where(), "unexpected 'endsolid'");
         in_solid = false;
         break;
       } else {
@@ -409,9 +410,8 @@ Soup parse_obj(const std::string& file, std::string_view text) {
     } else if (kind == "f" || kind == "fo") {
       corners.clear();
       for (std::string_view t = lines.token(); !t.empty(); t = lines.token()) {
-        const long long index =
-            parse_integer(file, lines, t.substr(0, std::min(t.find('/'), t.size())),
-                          "a vertex index");
+        const long long index = parse_integer(
+            file, lines, t.substr(0, std::min(t.find('/'), t.size())), "a vertex index");
         const auto count = static_cast<long long>(soup.points.size());
         const long long resolved = index < 0 ? count + index : index - 1;
         if (index == 0 || resolved < 0 || resolved > 0xfffffffeLL) {
@@ -426,7 +426,8 @@ Soup parse_obj(const std::string& file, std::string_view text) {
     // vn, vt, g, o, s, l, usemtl, mtllib...: not geometry we use.
   }
   for (std::size_t k = 0; k < face_lines.size() && first_bad_line == 0; ++k) {
-    const std::size_t end = k + 1 < face_lines.size() ? face_lines[k + 1].first : soup.triangles.size();
+    const std::size_t end =
+        k + 1 < face_lines.size() ? face_lines[k + 1].first : soup.triangles.size();
     for (std::size_t t = face_lines[k].first; t < end && first_bad_line == 0; ++t)
       for (std::uint32_t v : soup.triangles[t])
         if (v >= soup.points.size()) {
@@ -449,19 +450,22 @@ Soup parse_off(const std::string& file, std::string_view text) {
     while (true) {
       const std::string_view t = lines.token();
       if (!t.empty()) return t;
-      if (!lines.next()) throw InputError(file, lines.where(), std::string("truncated OFF: missing ") + what);
+      if (!lines.next())
+        throw InputError(file, lines.where(), std::string("truncated OFF: missing ") + what);
     }
   };
   if (!lines.next()) throw InputError(file, "", "empty OFF file");
   const std::string_view magic = next_token("the OFF header");
-  if (magic.size() < 3 || magic.substr(magic.size() - 3) != "OFF" || magic.find('4') != std::string_view::npos ||
-      magic.find('n') != std::string_view::npos) {
-    throw InputError(file, lines.where(), "not an OFF file (header '" + std::string(magic.substr(0, 20)) + "')");
+  if (magic.size() < 3 || magic.substr(magic.size() - 3) != "OFF" ||
+      magic.find('4') != std::string_view::npos || magic.find('n') != std::string_view::npos) {
+    throw InputError(file, lines.where(),
+                     "not an OFF file (header '" + std::string(magic.substr(0, 20)) + "')");
   }
   std::string_view first = next_token("the vertex count");
   if (first == "BINARY") throw InputError(file, lines.where(), "binary OFF is not supported");
   const long long n_vertices = parse_integer(file, lines, first, "the vertex count");
-  const long long n_faces = parse_integer(file, lines, next_token("the face count"), "the face count");
+  const long long n_faces =
+      parse_integer(file, lines, next_token("the face count"), "the face count");
   parse_integer(file, lines, next_token("the edge count"), "the edge count");
   if (n_vertices < 0 || n_faces < 0 || n_vertices > 0xfffffffeLL)
     throw InputError(file, lines.where(), "negative or too large element counts");
@@ -620,12 +624,14 @@ struct PlyHeader {
 PlyHeader parse_ply_header(const std::string& file, std::string_view data) {
   PlyHeader header;
   LineReader lines(data, false);
-  if (!lines.next() || lines.token() != "ply") throw InputError(file, "line 1", "not a PLY file (no 'ply' magic)");
+  if (!lines.next() || lines.token() != "ply")
+    throw InputError(file, "line 1", "not a PLY file (no 'ply' magic)");
   std::size_t offset = 0;
   while (true) {
     const std::size_t line_start = offset;
     const std::size_t end = data.find('\n', line_start);
-    if (end == std::string_view::npos) throw InputError(file, "", "truncated PLY header (no 'end_header')");
+    if (end == std::string_view::npos)
+      throw InputError(file, "", "truncated PLY header (no 'end_header')");
     offset = end + 1;
     LineReader line(data.substr(line_start, end - line_start), false);
     line.next();
@@ -637,7 +643,8 @@ PlyHeader parse_ply_header(const std::string& file, std::string_view data) {
       const std::string_view count = line.token();
       long long n = -1;
       std::from_chars(count.data(), count.data() + count.size(), n);
-      if (n < 0) throw InputError(file, "", "PLY element '" + std::string(name) + "' has no valid count");
+      if (n < 0)
+        throw InputError(file, "", "PLY element '" + std::string(name) + "' has no valid count");
       header.all_elements += n;
       if (name == "vertex") header.vertices = n;
       if (name == "face") header.faces = n;
@@ -686,9 +693,9 @@ Soup read_ply(const std::filesystem::path& path, std::string_view data) {
   }
   if (!ok) throw InputError(file, "", "cannot parse as PLY (malformed file)");
   if (importer.bad_references > 0) {
-    throw InputError(file, "",
-                     std::to_string(importer.bad_references) +
-                         " faces reference vertices that do not exist");
+    throw InputError(
+        file, "",
+        std::to_string(importer.bad_references) + " faces reference vertices that do not exist");
   }
   if (static_cast<long long>(importer.soup.points.size()) != header.vertices ||
       static_cast<long long>(importer.faces_seen) != header.faces) {
@@ -709,7 +716,8 @@ class FileBytes {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     struct stat st {};
     if (fd >= 0 && ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
-      void* p = ::mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+      void* p =
+          ::mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
       if (p != MAP_FAILED) {
         mapped_ = p;
         size_ = static_cast<std::size_t>(st.st_size);

@@ -78,8 +78,8 @@ void run_info(const InfoOptions& options) {
               << "non-manifold edges: " << info.non_manifold_edges << "\n"
               << "inconsistent edges: " << info.inconsistent_edges << "\n"
               << "degenerate faces:   " << info.degenerate_faces << "\n"
-              << "normals:            " << (info.inverted ? "inverted (negative volume)" : "outward")
-              << "\n";
+              << "normals:            "
+              << (info.inverted ? "inverted (negative volume)" : "outward") << "\n";
   }
   std::cout.flush();
   // Problems with the mesh are worth knowing but not an error: the command still succeeds.
@@ -99,8 +99,7 @@ void add_info_command(CLI::App& app, Context& ctx) {
       "non-manifold edges, inconsistently oriented edges and degenerate faces.\n"
       "An open, non-manifold or inverted mesh prints warnings on stderr but exits 0;\n"
       "an unreadable file exits 2.");
-  cmd->add_option("mesh", options->mesh_path, "Mesh file (.stl, .obj, .ply, .off)")
-      ->required();
+  cmd->add_option("mesh", options->mesh_path, "Mesh file (.stl, .obj, .ply, .off)")->required();
   cmd->add_flag("--json", options->json,
                 "Print one JSON object (triangles, vertices, bbox_min, bbox_max, volume_mm3,\n"
                 "area_mm2, components, boundary_edges, non_manifold_edges, degenerate_faces,\n"

@@ -1,7 +1,6 @@
 // io::analyze_mesh on meshes with known answers and on the shared models, and `vgrade info`.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -128,15 +127,16 @@ TEST_CASE("components count edge-connected parts", "[io][mesh_info]") {
   CHECK(ti.watertight);
   // Euler characteristic of a torus is 0.
   CHECK(static_cast<long>(ti.vertices) - static_cast<long>(ti.edges) +
-            static_cast<long>(ti.triangles) == 0);
+            static_cast<long>(ti.triangles) ==
+        0);
 }
 
 TEST_CASE("degenerate faces: repeated corner and zero area", "[io][mesh_info]") {
   TriangleMesh box = vgrade::test::make_box({0, 0, 0}, {1, 1, 1});
   const MeshInfo clean = analyze_mesh(box);
   box.vertices.push_back({0.5, 0.0, 0.0});  // on the edge 0-1: collinear
-  box.faces.push_back({0, 0, 3});            // repeated corner
-  box.faces.push_back({0, 8, 1});            // zero area
+  box.faces.push_back({0, 0, 3});           // repeated corner
+  box.faces.push_back({0, 8, 1});           // zero area
   const MeshInfo info = analyze_mesh(box);
   CHECK(info.degenerate_faces == 2);
   CHECK(info.area_mm2 == clean.area_mm2);
@@ -229,12 +229,13 @@ TEST_CASE("shared models match SOURCES.md", "[io][mesh_info]") {
     CHECK(3 * info.triangles == 2 * info.edges);
   }
   // The 20 mm cube: exactly 8000 mm³ and 2400 mm².
-  const MeshInfo cube = analyze_mesh(vgrade::io::read_mesh(vgrade::test::model_path("box_20mm_cube.obj")));
+  const MeshInfo cube =
+      analyze_mesh(vgrade::io::read_mesh(vgrade::test::model_path("box_20mm_cube.obj")));
   CHECK(cube.volume_mm3 == 8000.0);
   CHECK(cube.area_mm2 == 2400.0);
   // The logo sits at z 0.5 .. 0.9.
-  const MeshInfo logo =
-      analyze_mesh(vgrade::io::read_mesh(vgrade::test::model_path("logo_PLA_recycling_symbol.stl")));
+  const MeshInfo logo = analyze_mesh(
+      vgrade::io::read_mesh(vgrade::test::model_path("logo_PLA_recycling_symbol.stl")));
   CHECK(logo.bbox.min.z == Approx(0.5).margin(1e-6));
   CHECK(logo.bbox.max.z == Approx(0.9).margin(1e-6));
 }
@@ -259,8 +260,8 @@ nlohmann::json leading_json(const std::string& output) {
 }  // namespace
 
 TEST_CASE("vgrade info --json on the 20 mm cube", "[io][mesh_info][cli]") {
-  const auto result =
-      vgrade::test::run_vgrade("info --json " + quoted(vgrade::test::model_path("box_20mm_cube.obj")));
+  const auto result = vgrade::test::run_vgrade(
+      "info --json " + quoted(vgrade::test::model_path("box_20mm_cube.obj")));
   INFO(result.output);
   REQUIRE(result.exit_code == 0);
   const nlohmann::json j = nlohmann::json::parse(result.output);  // nothing but JSON

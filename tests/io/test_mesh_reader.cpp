@@ -1,7 +1,6 @@
 // io::read_mesh and io::write_binary_stl: every format round trip, welding, format detection
 // and every malformed file in tests/bad_inputs/.
 #include <catch2/catch.hpp>
-
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -70,11 +69,10 @@ std::string ascii_stl_text(const TriangleMesh& m) {
 }
 
 std::string ply_ascii_text(const TriangleMesh& m) {
-  std::string s = "ply\nformat ascii 1.0\ncomment test\nelement vertex " +
-                  std::to_string(m.vertices.size()) +
-                  "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
-                  std::to_string(m.faces.size()) +
-                  "\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string s =
+      "ply\nformat ascii 1.0\ncomment test\nelement vertex " + std::to_string(m.vertices.size()) +
+      "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+      std::to_string(m.faces.size()) + "\nproperty list uchar int vertex_indices\nend_header\n";
   for (const Vec3& v : m.vertices) s += num(v.x) + " " + num(v.y) + " " + num(v.z) + "\n";
   for (const auto& f : m.faces)
     s += "3 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) +
@@ -83,11 +81,10 @@ std::string ply_ascii_text(const TriangleMesh& m) {
 }
 
 std::string ply_binary_text(const TriangleMesh& m) {
-  std::string s = "ply\nformat binary_little_endian 1.0\nelement vertex " +
-                  std::to_string(m.vertices.size()) +
-                  "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
-                  std::to_string(m.faces.size()) +
-                  "\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string s =
+      "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(m.vertices.size()) +
+      "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+      std::to_string(m.faces.size()) + "\nproperty list uchar int vertex_indices\nend_header\n";
   auto put = [&s](const void* p, std::size_t n) { s.append(static_cast<const char*>(p), n); };
   for (const Vec3& v : m.vertices) {
     const float xyz[3] = {static_cast<float>(v.x), static_cast<float>(v.y),
@@ -241,8 +238,7 @@ TEST_CASE("polygons are fan-triangulated; OBJ index forms and negative indices",
           "[io][mesh_reader]") {
   const auto dir = vgrade::test::scratch_dir("mesh-poly");
   // A unit square as a quad (v/vt/vn) and a regular pentagon with negative indices.
-  std::string text =
-      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1/1 2/1/1 3/1/1 4/1/1\n";
+  std::string text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1/1 2/1/1 3/1/1 4/1/1\n";
   for (int i = 0; i < 5; ++i) {
     const double a = 2.0 * M_PI * i / 5.0;
     text += "v " + num(5.0 + std::cos(a)) + " " + num(std::sin(a)) + " 0\n";
@@ -346,7 +342,7 @@ TEST_CASE("every file in tests/bad_inputs is rejected with an InputError naming 
       CHECK(std::string(e.what()).find(entry.path().filename().string()) != std::string::npos);
     }
   }
-  CHECK(files >= 15);
+  CHECK(files >= 20);
 }
 
 TEST_CASE("bad inputs say what is wrong", "[io][mesh_reader]") {
@@ -377,6 +373,8 @@ TEST_CASE("bad inputs say what is wrong", "[io][mesh_reader]") {
   CHECK_THAT(message("ascii_garbage.stl"), Contains("line 4") && Contains("'zero'"));
   CHECK_THAT(message("truncated.ply"), Contains("truncated"));
   CHECK_THAT(message("garbage.ply"), Contains("not a PLY"));
+  CHECK_THAT(message("truncated_binary.ply"), Contains("PLY"));
+  CHECK_THAT(message("nan_binary.ply"), Contains("vertex 3") && Contains("nan"));
   CHECK_THAT(message("unknown_extension.xyz"), Contains("unknown mesh format"));
 }
 
