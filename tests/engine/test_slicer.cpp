@@ -518,3 +518,21 @@ TEST_CASE("an unwelded triangle soup is rebuilt by closing gaps of zero", "[engi
   CHECK(b.report.open_loops_closed > 24 * a.layers.size() / 2);
   CHECK(b.report.open_loops_dropped == 0);
 }
+
+TEST_CASE("planes through horizontal faces cut just below them", "[engine][slicer]") {
+  // Vertices on a plane count as above it: a plane at the bottom face misses the box, one at
+  // the top face gets the full square (exactly its four corners, no duplicates).
+  const TriangleMesh box = make_box({0, 0, 0}, {4, 3, 1});
+  const std::vector<double> planes{0.0, 0.5, 1.0, 1.5};
+  const PlaneSlices slices = slice_at_planes(box, planes, 0.0);
+  REQUIRE(slices.polygons.size() == 4);
+  CHECK(slices.polygons[0].empty());
+  CHECK(area(slices.polygons[1]) == Approx(12.0));
+  REQUIRE(slices.polygons[2].size() == 1);
+  CHECK(slices.polygons[2][0].contour.size() == 4);
+  CHECK(area(slices.polygons[2]) == Approx(12.0));
+  CHECK(slices.polygons[3].empty());
+  CHECK(slices.report.open_loops_closed == 0);
+  const std::vector<double> unsorted{0.5, 0.2};
+  CHECK_THROWS_AS(slice_at_planes(box, unsorted, 0.0), InternalError);
+}
