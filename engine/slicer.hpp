@@ -6,7 +6,9 @@
 /// Method. The mesh is rotated so the slicing direction becomes +z (the slicing frame). Each
 /// vertex is classified once per plane as below (z < plane) or above (z ≥ plane): a vertex ON
 /// the plane counts as above (symbolic perturbation), so every crossed face has exactly two
-/// crossed edges and each crossing point is computed from one canonical edge. Segments are
+/// crossed edges and each crossing point is computed from one canonical edge. A plane exactly
+/// through a horizontal face thus cuts just below it (a box's top face gives the full section,
+/// its bottom face none). Segments are
 /// chained into loops through the mesh's edge → face adjacency (the next face is the one across
 /// the current face's exit edge), never by matching float coordinates. Faces are bucketed per
 /// layer from their z range, so no face is tested against planes it cannot cross. Loops are
@@ -16,6 +18,8 @@
 /// Broken meshes: chains that end at a boundary edge are joined end to start, nearest pair
 /// first, when the gap is at most `close_gap_mm`; the rest are dropped. Both are counted in
 /// SliceReport. Faces with a repeated or out-of-range vertex index are ignored and counted.
+/// Chaining needs shared vertex indices (io::read_mesh welds); an unwelded soup still slices
+/// correctly through gap closing, only slower and with every chain counted as closed.
 
 #include <span>
 #include <vector>
