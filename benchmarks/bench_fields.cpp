@@ -87,6 +87,22 @@ void BM_SdfBuildBenchy(benchmark::State& state) {
 BENCHMARK(BM_SdfBuildBenchy)->Arg(500)->Arg(100)->Unit(benchmark::kMillisecond)->Iterations(3)
     ->UseRealTime()->MeasureProcessCPUTime();
 
+// The open-mesh path: unsigned distance + 6-ray vote + signed flood fill (10 faces removed).
+void BM_SdfBuildBenchyHoled(benchmark::State& state) {
+  SdfSettings st;
+  st.voxel_mm = static_cast<double>(state.range(0)) / 1000.0;
+  TriangleMesh holed = benchy();
+  for (int i = 0; i < 10; ++i) holed.faces.erase(holed.faces.begin() + 7919 * i);
+  SdfBuildReport rep;
+  for (auto _ : state) {
+    SdfGrid g = build_sdf(holed, st, "holed", &rep);
+    benchmark::DoNotOptimize(g);
+  }
+  state.counters["active_voxels"] = static_cast<double>(rep.active_voxels);
+}
+BENCHMARK(BM_SdfBuildBenchyHoled)->Arg(500)->Arg(100)->Unit(benchmark::kMillisecond)
+    ->Iterations(1)->UseRealTime()->MeasureProcessCPUTime();
+
 // Read + build, comparable with `vdb_tool -read benchy.stl -mesh2ls voxel=... width=3`
 // (which also writes the file).
 void BM_ReadAndSdfBuildBenchy(benchmark::State& state) {

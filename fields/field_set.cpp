@@ -130,6 +130,7 @@ struct Sampler::State {
   double x = 0, y = 0, z = 0, layer = 0;
   std::vector<double> d_now;                // current point's distance per sdf
   std::vector<std::vector<double>> d_block; // per sdf, distances over a block of points
+  std::vector<double> paint_v, paint_w;     // FirstWins stack, sized to the longest channel
 };
 
 Sampler::Sampler(const FieldSet& set) : state_(std::make_unique<State>()) {
@@ -142,6 +143,10 @@ Sampler::Sampler(const FieldSet& set) : state_(std::make_unique<State>()) {
   for (const LoadedVolume& v : im.volumes) s.volume.emplace_back(v.grid->tree());
   s.d_now.assign(im.sdfs.size(), 0.0);
   s.d_block.assign(im.sdfs.size(), {});
+  std::size_t longest = 0;
+  for (const CompiledChannel& ch : im.channels) longest = std::max(longest, ch.fields.size());
+  s.paint_v.assign(longest, 0.0);
+  s.paint_w.assign(longest, 0.0);
   std::lock_guard<std::mutex> lock(parser_setup_mutex());
   for (const CompiledExpression& e : im.expressions) {
     auto p = std::make_unique<mu::Parser>();
@@ -296,10 +301,22 @@ void FieldSet::sample(std::size_t channel, std::span<const Vec3> pts, int layer,
       double result = nominal;
       double v = 0.0, w = 0.0;
       switch (rule) {
-        case Resolve::FirstWins:
-          for (std::size_t k = ch.fields.size(); k-- > 0;)
-            if (eval_field(im, ch.fields[k], s, p, v, w)) result += w * (v - result);
+        case Resolve::FirstWins: {
+          // Only fields down to the first opaque one (w = 1) can show: evaluate top-down until
+          // then, paint bottom-up. An opaque field sets the value exactly.
+          std::size_t m = 0;
+          for (const CompiledField& f : ch.fields) {
+            if (!eval_field(im, f, s, p, v, w)) continue;
+            s.paint_v[m] = v;
+            s.paint_w[m] = w;
+            ++m;
+            if (w >= 1.0) break;
+          }
+          while (m-- > 0)
+            result = s.paint_w[m] >= 1.0 ? s.paint_v[m]
+                                         : result + s.paint_w[m] * (s.paint_v[m] - result);
           break;
+        }
         case Resolve::Max:
         case Resolve::Min: {
           bool any = false;

@@ -27,8 +27,9 @@
 ///
 /// Resolve over fields f1 (highest priority) .. fn with nominal N; where none contributes the
 /// result is N for every rule.
-/// - FirstWins: painter's order, a = N, then for i = n..1: a = a + w_i·(v_i - a). A field with
-///   w = 1 hides everything below it; a soft edge blends over what lies below.
+/// - FirstWins: painter's order, a = N, then for i = n..1: a = a + w_i·(v_i - a) (a = v_i
+///   exactly when w_i = 1). A field with w = 1 hides everything below it (lower fields are then
+///   not evaluated); a soft edge blends over what lies below.
 /// - Max / Min: max / min over contributing fields of e_i = N + w_i·(v_i - N).
 /// - Average: (Σ w_i v_i + max(0, 1 - Σ w_i)·N) / max(1, Σ w_i) (weighted mean, N fills the
 ///   missing weight below 1).
