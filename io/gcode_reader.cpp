@@ -63,7 +63,9 @@ class Parser {
     throw InputError(source_, "line " + std::to_string(line_), message);
   }
 
-  GcodeLayer& current() { return program_.layers.empty() ? program_.prelude : program_.layers.back(); }
+  GcodeLayer& current() {
+    return program_.layers.empty() ? program_.prelude : program_.layers.back();
+  }
 
   double number(std::string_view s) const {
     double v = 0.0;

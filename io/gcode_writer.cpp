@@ -23,8 +23,14 @@ constexpr int kMaxDecimals = 9;
 constexpr int kWidthDecimals = 3;
 
 /// Rounds like vgrade::append_fixed: to nearest, ties to even (the default FP rounding mode).
+/// Values beyond ±9e15 units are clamped (and NaN becomes 0) so the conversion is defined;
+/// toolpath coordinates are checked to be finite before writing.
 inline std::int64_t quantize(double value, double scale) {
-  return static_cast<std::int64_t>(std::nearbyint(value * scale));
+  constexpr double kLimit = 9.0e15;
+  const double r = std::nearbyint(value * scale);
+  if (r >= -kLimit && r <= kLimit) return static_cast<std::int64_t>(r);
+  if (std::isnan(r)) return 0;
+  return r > 0 ? static_cast<std::int64_t>(kLimit) : -static_cast<std::int64_t>(kLimit);
 }
 
 /// Writes q / 10^decimals with exactly `decimals` digits at `p`; returns the end.
@@ -170,8 +176,9 @@ class Writer {
       r.every_move = w.every_move;
       words_.push_back(std::move(r));
     }
-    move_line_bytes_ = 128;
-    for (const ResolvedWord& w : words_) move_line_bytes_ += w.prefix.size() + 24;
+    // "G1", five words of at most 2 + 30 characters each, the channel words and a newline.
+    move_line_bytes_ = 256;
+    for (const ResolvedWord& w : words_) move_line_bytes_ += w.prefix.size() + 32;
     filament_area_mm2_ = kPi * 0.25 * opt.filament_diameter_mm * opt.filament_diameter_mm;
     for (const LayerToolpaths& layer : tp.layers) check_layer(layer);
   }
@@ -216,6 +223,12 @@ class Writer {
       if (std::size_t{p.first} + p.count > n)
         throw InternalError("write_gcode: path outside the point array in layer " +
                             std::to_string(layer.index));
+    for (const Vec2& p : layer.points)
+      if (!std::isfinite(p.x) || !std::isfinite(p.y))
+        throw InternalError("write_gcode: non-finite point in layer " +
+                            std::to_string(layer.index));
+    if (!std::isfinite(layer.z_mm))
+      throw InternalError("write_gcode: non-finite z in layer " + std::to_string(layer.index));
     if (rules_.extrusion && !(layer.height_mm > 0.0) && !layer.paths.empty())
       throw InputError("--syntax", "marlin",
                        "layer " + std::to_string(layer.index) +

@@ -6,8 +6,8 @@
 /// millimetres at fixed precision; feeds are mm/min. Layer and path comments follow the tags of
 /// PrusaSlicer's and Cura's G-code viewers (`;LAYER_CHANGE`, `;Z:`, `;HEIGHT:`, `;LAYER:n`,
 /// `;TYPE:`, `;WIDTH:`, `;LAYER_COUNT:`). `;Z:` is the layer's machine Z when the frame keeps
-/// layers horizontal, otherwise the slicing-frame z. Output is deterministic: the same input and options
-/// give the same bytes.
+/// layers horizontal, otherwise the slicing-frame z. Output is deterministic: the same input
+/// and options give the same bytes.
 
 #include <filesystem>
 #include <optional>

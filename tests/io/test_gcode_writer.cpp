@@ -118,7 +118,11 @@ double rounded(double v, int decimals) {
 }
 
 /// Coordinates, layers, kinds and feeds of re-parsed deposition moves against the toolpaths.
-void check_geometry(const Toolpaths& tp, const io::GcodeProgram& prog) {
+void check_geometry(const Toolpaths& tp, const io::GcodeProgram& prog,
+                    const io::GcodeOptions& opt) {
+  // Kinds survive as far as the ;TYPE: convention can tell them apart.
+  const io::GcodeTypeNames names =
+      opt.type_names.value_or(io::dialect_rules(opt.dialect).type_names);
   const auto expected = expected_segments(tp);
   const auto moves = deposition_moves(prog);
   REQUIRE(moves.size() == expected.size());
@@ -147,13 +151,13 @@ void check_geometry(const Toolpaths& tp, const io::GcodeProgram& prog) {
       CHECK(m.length_mm() == Approx(e.length_mm).margin(0.002));
       CHECK(m.feed_mm_min == Approx(e.speed * 60.0).margin(0.5));
       CHECK(m.width_mm == Approx(e.width).margin(0.0005));
-      CHECK(m.kind == e.kind);
+      CHECK(m.kind == io::path_kind_from_type_comment(io::type_comment(e.kind, names)));
     }
 }
 
 /// Travel between paths never deposits: every move that is not a deposition G1 has the
 /// process off and adds no filament, and each path after the first is reached by a G0.
-void check_travel(const io::GcodeProgram& prog, std::size_t paths_per_layer) {
+void check_travel(const io::GcodeProgram& prog, std::size_t paths) {
   std::size_t travels_between_paths = 0;
   bool deposited = false, rapid_since = false;
   for (const auto& layer : prog.layers)
@@ -171,7 +175,7 @@ void check_travel(const io::GcodeProgram& prog, std::size_t paths_per_layer) {
       }
     }
   // Every path but the very first starts after a travel away from the previous path's end.
-  CHECK(travels_between_paths == paths_per_layer * prog.layers.size() - 1);
+  CHECK(travels_between_paths == paths - 1);
 }
 
 }  // namespace
@@ -234,8 +238,8 @@ TEST_CASE("ded-esp: ESP on every deposition move, ORNL line format, re-parses ex
   opt.dialect = io::GcodeDialect::DedEsp;
   const std::string text = io::gcode_to_string(tp, opt);
   const io::GcodeProgram prog = io::parse_gcode(text);
-  check_geometry(tp, prog);
-  check_travel(prog, 2);
+  check_geometry(tp, prog, opt);
+  check_travel(prog, 4);
 
   const std::regex ornl(R"(^G1 X-?\d+\.\d{3} Y-?\d+\.\d{3} Z\d+\.\d{3}( F\d+)? ESP\d\.\d\d$)");
   const auto expected = expected_segments(tp);
@@ -304,8 +308,8 @@ TEST_CASE("ded-esp: user process codes and Prusa type names", "[io][gcode]") {
   ro.process_on_codes = {"M64 P1"};
   ro.process_off_codes = {"M65 P1"};
   const io::GcodeProgram prog = io::parse_gcode(text, ro);
-  check_geometry(tp, prog);
-  check_travel(prog, 2);
+  check_geometry(tp, prog, opt);
+  check_travel(prog, 4);
   for (const auto* m : deposition_moves(prog)) CHECK(m->process_on);
   // Read with the default codes nothing counts as deposition: the codes matter.
   CHECK(io::deposition_move_count(io::parse_gcode(text)) == 0);
@@ -317,8 +321,8 @@ TEST_CASE("laser-power: S watts on deposition moves, laser off for travel", "[io
   opt.dialect = io::GcodeDialect::LaserPower;
   const std::string text = io::gcode_to_string(tp, opt);
   const io::GcodeProgram prog = io::parse_gcode(text);
-  check_geometry(tp, prog);
-  check_travel(prog, 2);
+  check_geometry(tp, prog, opt);
+  check_travel(prog, 4);
   const auto expected = expected_segments(tp);
   const int s = prog.word_index("S");
   REQUIRE(s >= 0);
@@ -368,8 +372,8 @@ TEST_CASE("marlin: E equals length x bead area / filament area", "[io][gcode]") 
         const std::string text = io::gcode_to_string(tp, opt);
         INFO("relative " << relative << " retract " << retract);
         const io::GcodeProgram prog = io::parse_gcode(text);
-        check_geometry(tp, prog);
-        check_travel(prog, 2);
+        check_geometry(tp, prog, opt);
+        check_travel(prog, 4);
         CHECK(prog.relative_extrusion == relative);
         const double filament_area = kPi * 1.75 * 1.75 / 4;
         double total = 0.0;
@@ -412,7 +416,7 @@ TEST_CASE("rotated machine frame gives rotated coordinates", "[io][gcode]") {
     io::GcodeOptions opt;
     opt.dialect = d;
     const io::GcodeProgram prog = io::parse_gcode(io::gcode_to_string(tp, opt));
-    check_geometry(tp, prog);
+    check_geometry(tp, prog, opt);
     // The square corner (10, 10) of layer 0 sits at (90, 60, 5.5).
     bool found = false;
     for (const auto& m : prog.layers[0].moves)
@@ -425,7 +429,7 @@ TEST_CASE("rotated machine frame gives rotated coordinates", "[io][gcode]") {
   // A tilted slicing direction (30° about X): Z changes along a layer.
   tp.to_machine = Affine3::translate({0, 0, 20}) * Affine3::rotate({1, 0, 0}, kPi / 6);
   const io::GcodeProgram prog = io::parse_gcode(io::gcode_to_string(tp, {}));
-  check_geometry(tp, prog);
+  check_geometry(tp, prog, {});
 }
 
 TEST_CASE("writing to an unwritable folder throws InputError and leaves no file",
@@ -522,4 +526,74 @@ TEST_CASE("travel paths, z-hop, and moves that round to nothing", "[io][gcode]")
   CHECK(rapids_at_100 == 2);
   // The first travel lifts to z + hop before moving across.
   CHECK(text.find("G0 Z0.700") != std::string::npos);
+}
+
+TEST_CASE("random toolpaths round-trip in every dialect (fixed seed)", "[io][gcode]") {
+  std::mt19937 rng(7u);
+  std::uniform_real_distribution<double> coord(-60.0, 60.0), step(0.05, 8.0), angle(0, 2 * kPi);
+  std::uniform_real_distribution<float> esp(0.5f, 2.0f), width(0.4f, 2.0f), speed(2.0f, 40.0f);
+  std::uniform_int_distribution<int> count(2, 30), kind(0, 4);
+  Toolpaths tp;
+  tp.channels.add("speed_ratio", 1.0);  // unmapped, first, so mapped channels are not index 0
+  tp.channels.add("esp", 1.0);
+  tp.channels.add("power_w", 800.0);
+  tp.to_machine = Affine3::translate({150, 150, 2}) * Affine3::rotate({0, 0, 1}, 0.3);
+  std::size_t paths = 0;
+  for (int l = 0; l < 4; ++l) {
+    LayerToolpaths layer;
+    layer.index = l;
+    layer.height_mm = 0.25 + 0.05 * l;
+    layer.z_mm = 0.3 * (l + 1);
+    layer.channel_count = 3;
+    for (int p = 0; p < 25; ++p) {
+      std::vector<Vec2> pts{{coord(rng), coord(rng)}};
+      const int n = count(rng);
+      for (int k = 1; k < n; ++k) {
+        const double a = angle(rng), d = step(rng);
+        pts.push_back(pts.back() + Vec2{d * std::cos(a), d * std::sin(a)});
+      }
+      const bool closed = n >= 3 && p % 2 == 0;
+      const std::vector<float> ch{1.0f, 1.0f, 800.0f};
+      const int idx =
+          layer.add_path(static_cast<PathKind>(kind(rng)), closed, pts, 1.0f, 10.0f, ch);
+      if (idx < 0) continue;
+      ++paths;
+      const Path& path = layer.paths[static_cast<std::size_t>(idx)];
+      for (std::uint32_t k = 0; k < path.count; ++k) {
+        const std::size_t i = path.first + k;
+        layer.width_mm[i] = width(rng);
+        layer.speed_mm_s[i] = speed(rng);
+        layer.channel_values[i * 3 + 1] = esp(rng);
+        layer.channel_values[i * 3 + 2] = 500.0f + 100.0f * esp(rng);
+      }
+    }
+    tp.layers.push_back(std::move(layer));
+  }
+  const auto expected = expected_segments(tp);
+  const double filament_area = kPi * 1.75 * 1.75 / 4;
+  for (io::GcodeDialect d :
+       {io::GcodeDialect::DedEsp, io::GcodeDialect::LaserPower, io::GcodeDialect::Marlin}) {
+    INFO(io::to_string(d));
+    io::GcodeOptions opt;
+    opt.dialect = d;
+    opt.feed_decimals = 1;
+    const io::GcodeProgram prog = io::parse_gcode(io::gcode_to_string(tp, opt));
+    check_geometry(tp, prog, opt);
+    check_travel(prog, paths);
+    const auto moves = deposition_moves(prog);
+    REQUIRE(moves.size() == expected.size());
+    double e_total = 0.0;
+    for (std::size_t k = 0; k < moves.size(); ++k) {
+      if (d == io::GcodeDialect::DedEsp)
+        CHECK(moves[k]->values[0] == rounded(expected[k].esp, 2));
+      if (d == io::GcodeDialect::LaserPower)
+        CHECK(moves[k]->values[0] == rounded(expected[k].power, 1));
+      e_total += expected[k].length_mm *
+                 io::bead_area_mm2(expected[k].width, expected[k].height, io::BeadArea::Stadium) /
+                 filament_area;
+    }
+    if (d == io::GcodeDialect::Marlin)
+      CHECK(std::fabs(io::deposition_extrusion_mm(prog) - e_total) <= 1e-4);
+    CHECK(io::deposition_length_mm(prog) == Approx(tp.deposition_length_mm()).epsilon(1e-5));
+  }
 }
