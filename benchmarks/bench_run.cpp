@@ -1,0 +1,103 @@
+// End-to-end job benchmarks (load → place → slice → plan → fields → grade → G-code text):
+// the grading overhead of a child against the same job without it, measured in one run.
+//
+//   bench_run [--benchmark_filter=...]
+// Prints the ratios child/plain after the Google Benchmark table.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <string>
+
+#include "io/gcode_writer.hpp"
+#include "io/job_file.hpp"
+#include "io/job_runner.hpp"
+
+namespace {
+
+std::filesystem::path source_dir() {
+  std::filesystem::path here = std::filesystem::path(__FILE__).parent_path().parent_path();
+  return here;
+}
+
+vgrade::io::Job load(const std::string& example) {
+  return vgrade::io::load_job(source_dir() / "examples" / example / "job.json");
+}
+
+/// The same job with its child parts removed and no fields: the plain slicing baseline.
+vgrade::io::Job without_grading(vgrade::io::Job job) {
+  std::vector<vgrade::io::Part> kept;
+  for (auto& p : job.parts)
+    if (p.role == vgrade::io::PartRole::Build) kept.push_back(p);
+  job.parts = kept;
+  for (auto& c : job.channels) c.fields.clear();
+  return job;
+}
+
+/// Benchy with the leaf plus a power ramp from the hull surface (two graded channels).
+vgrade::io::Job benchy_leaf_and_ramp() {
+  vgrade::io::Job job = load("emboss-benchy");
+  vgrade::fields::ChannelSpec power;
+  power.name = "power_w";
+  power.unit = "W";
+  power.nominal = 1000;
+  power.tolerance = 10;
+  vgrade::fields::RampField ramp;
+  ramp.d_from_mm = -2.0;
+  ramp.d_to_mm = 0.0;
+  ramp.value_from = 1200;
+  ramp.value_to = 900;
+  ramp.continuity = vgrade::fields::Continuity::Smoothstep;
+  power.fields.push_back({"hull ramp", ramp});
+  job.channels.push_back(power);
+  return job;
+}
+
+std::map<std::string, double> g_seconds;
+
+void run_job(benchmark::State& state, const vgrade::io::Job& job, const std::string& key) {
+  double total = 0.0;
+  std::size_t n = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    vgrade::io::JobResult r = vgrade::io::compute_job(job);
+    std::string gcode = vgrade::io::gcode_to_string(r.graded, job.output.gcode);
+    benchmark::DoNotOptimize(gcode.data());
+    total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++n;
+    state.counters["segments"] = static_cast<double>(r.graded.segment_count());
+  }
+  g_seconds[key] = total / static_cast<double>(n);
+}
+
+void BM_WallPlain(benchmark::State& s) { run_job(s, without_grading(load("emboss-wall")), "wall_plain"); }
+void BM_WallLeaf(benchmark::State& s) { run_job(s, load("emboss-wall"), "wall_leaf"); }
+void BM_BenchyPlain(benchmark::State& s) {
+  run_job(s, without_grading(load("emboss-benchy")), "benchy_plain");
+}
+void BM_BenchyLeafRamp(benchmark::State& s) {
+  run_job(s, benchy_leaf_and_ramp(), "benchy_leaf_ramp");
+}
+
+BENCHMARK(BM_WallPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WallLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_BenchyPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_BenchyLeafRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  auto ratio = [](const char* a, const char* b) {
+    if (g_seconds.count(a) && g_seconds.count(b))
+      std::printf("ratio %s / %s = %.3f (%.3f s vs %.3f s)\n", a, b, g_seconds[a] / g_seconds[b],
+                  g_seconds[a], g_seconds[b]);
+  };
+  ratio("wall_leaf", "wall_plain");
+  ratio("benchy_leaf_ramp", "benchy_plain");
+  benchmark::Shutdown();
+  return 0;
+}
