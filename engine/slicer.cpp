@@ -422,10 +422,11 @@ LayerStack slice_mesh_at_layers(const TriangleMesh& mesh, const LayerStack& pare
     dst.z_slice = src.z_slice;
     planes[i] = src.z_slice;
   }
-  const Affine3 to_slicing = parent.to_machine.inverse();
-  const TriangleMesh rotated = transformed(mesh, to_slicing);
-  PlaneSlices slices =
-      slice_at_planes(rotated, planes, options.close_gap_mm, options.policy, progress);
+  const Affine3& xf = parent.to_machine;
+  const bool identity = xf.linear == Affine3::identity().linear && xf.translation == Vec3{};
+  const TriangleMesh rotated = identity ? TriangleMesh{} : transformed(mesh, xf.inverse());
+  PlaneSlices slices = slice_at_planes(identity ? mesh : rotated, planes, options.close_gap_mm,
+                                       options.policy, progress);
   for (std::size_t i = 0; i < planes.size(); ++i)
     stack.layers[i].polygons = std::move(slices.polygons[i]);
   stack.report = slices.report;
