@@ -6,6 +6,7 @@
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 
 #include "core/error.hpp"
@@ -430,4 +431,49 @@ TEST_CASE("fields.band_voxels sets both bands unless one is given", "[io][job]")
   std::string field;
   message_of([&] { folder.parse(j); }, &field);
   CHECK(field == "fields.band_voxels");
+}
+
+TEST_CASE("Random edits of a valid job give a Job or an InputError, never anything else", "[io][job]") {
+  JobFolder folder;
+  const Json base = emboss_job();
+  std::vector<Json::json_pointer> pointers;
+  std::function<void(const Json&, const Json::json_pointer&)> collect =
+      [&](const Json& j, const Json::json_pointer& at) {
+        if (!at.empty()) pointers.push_back(at);
+        if (j.is_object())
+          for (auto it = j.begin(); it != j.end(); ++it) collect(it.value(), at / it.key());
+        if (j.is_array())
+          for (std::size_t i = 0; i < j.size(); ++i) collect(j[i], at / i);
+      };
+  collect(base, Json::json_pointer());
+  REQUIRE(pointers.size() > 100);
+  const std::vector<Json> replacements = {nullptr, true, "x", "leaf", -1, 0, 0.5, 1e308, -1e308,
+                                          Json::array(), Json::object(), Json::array({1, 2, 3}),
+                                          Json{{"a", 1}}, "meshes/wall.stl"};
+  std::mt19937 rng(20261212u);
+  int parsed = 0, rejected = 0;
+  for (int round = 0; round < 1500; ++round) {
+    Json j = base;
+    const int edits = 1 + static_cast<int>(rng() % 3);
+    for (int e = 0; e < edits; ++e) {
+      const auto& ptr = pointers[rng() % pointers.size()];
+      if (!j.contains(ptr)) continue;
+      if (rng() % 4 == 0) {
+        Json& parent = j[ptr.parent_pointer()];
+        if (parent.is_object()) parent.erase(ptr.back());
+        else if (parent.is_array()) parent.erase(static_cast<std::size_t>(std::stoul(ptr.back())));
+      } else {
+        j[ptr] = replacements[rng() % replacements.size()];
+      }
+    }
+    try {
+      folder.parse(j);
+      ++parsed;
+    } catch (const InputError& e) {
+      ++rejected;
+      REQUIRE(std::string(e.what()).rfind("job.json: ", 0) == 0);
+    }
+  }
+  CHECK(parsed > 0);
+  CHECK(rejected > 1000);
 }
