@@ -324,3 +324,51 @@ TEST_CASE("benchy plans identically at any thread count and deposits a sensible 
   for (const LayerToolpaths& l : a.layers)
     CHECK(count_kind(l, PathKind::OuterPerimeter) + count_kind(l, PathKind::Skeleton) > 0);
 }
+
+TEST_CASE("settings steer order, pattern and raster angle", "[engine][planner]") {
+  const LayerStack stack = prism_stack({{rect(0, 0, 20, 20), {}}}, 10);
+  RegionSettings s;
+  s.zigzag = false;
+  s.outer_perimeter_first = true;
+  const Toolpaths t = plan_toolpaths(stack, s, {});
+  // Direction of an infill line, folded to [0°, 180°).
+  auto direction_deg = [](const LayerToolpaths& l, const Path& p) {
+    const Vec2 d = l.points[p.first + p.count - 1] - l.points[p.first];
+    double a = std::atan2(d.y, d.x) * 180.0 / M_PI;
+    if (a < 0) a += 180.0;
+    return std::fmod(a, 180.0);
+  };
+  for (const LayerToolpaths& l : t.layers) {
+    std::size_t outer_at = 0, inset_at = 0;
+    for (std::size_t k = 0; k < l.paths.size(); ++k) {
+      if (l.paths[k].kind == PathKind::OuterPerimeter) outer_at = k;
+      if (l.paths[k].kind == PathKind::Inset) inset_at = k;
+    }
+    CHECK(outer_at < inset_at);
+    const double expected = l.index % 2 == 0 ? 45.0 : 135.0;  // +90° every other layer
+    for (const Path& p : l.paths)
+      if (p.kind == PathKind::Infill || p.kind == PathKind::Skin)
+        CHECK(direction_deg(l, p) == Approx(expected).margin(1e-6));
+  }
+  // Grid: both directions on the same layer, each at twice the line spacing.
+  s.infill_pattern = InfillPattern::Grid;
+  s.top_solid_layers = s.bottom_solid_layers = 0;
+  const Toolpaths g = plan_toolpaths(stack, s, {});
+  const Toolpaths lines = [&] {
+    RegionSettings l = s;
+    l.infill_pattern = InfillPattern::Lines;
+    return plan_toolpaths(stack, l, {});
+  }();
+  const LayerToolpaths& layer = g.layers[4];
+  std::size_t d45 = 0, d135 = 0;
+  for (const Path& p : layer.paths) {
+    if (p.kind != PathKind::Infill) continue;
+    const double a = direction_deg(layer, p);
+    if (std::fabs(a - 45.0) < 1e-6) ++d45;
+    if (std::fabs(a - 135.0) < 1e-6) ++d135;
+  }
+  CHECK(d45 > 0);
+  CHECK(d135 > 0);
+  // Same material either way: grid lines are twice as far apart.
+  CHECK(g.deposition_length_mm() == Approx(lines.deposition_length_mm()).epsilon(0.03));
+}
