@@ -211,6 +211,34 @@ TEST_CASE("binary STL whose header starts with 'solid' is read as binary", "[io]
                     Catch::Matchers::Contains("truncated") && Catch::Matchers::Contains("684"));
 }
 
+TEST_CASE("text formats with CRLF line ends; ASCII STL with several solids",
+          "[io][mesh_reader]") {
+  const auto dir = vgrade::test::scratch_dir("mesh-crlf");
+  const TriangleMesh box = vgrade::test::make_box({0, 0, 0}, {1, 2, 3});
+  auto crlf = [](const std::string& text) {
+    std::string out;
+    for (char c : text) {
+      if (c == '\n') out += '\r';
+      out += c;
+    }
+    return out;
+  };
+  write_text(dir / "c.obj", crlf(obj_text(box)));
+  write_text(dir / "c.stl", crlf(ascii_stl_text(box)));
+  write_text(dir / "c.off", crlf(off_text(box)));
+  for (const char* name : {"c.obj", "c.stl", "c.off"}) {
+    INFO(name);
+    require_same_geometry(vgrade::io::read_mesh(dir / name), box, 0.0);
+  }
+
+  const TriangleMesh other = vgrade::test::make_box({5, 0, 0}, {6, 1, 1});
+  write_text(dir / "two.stl", ascii_stl_text(box) + ascii_stl_text(other));
+  const auto info = vgrade::io::analyze_mesh(vgrade::io::read_mesh(dir / "two.stl"));
+  CHECK(info.triangles == 24);
+  CHECK(info.components == 2);
+  CHECK(info.volume_mm3 == 6.0 + 1.0);
+}
+
 TEST_CASE("text formats may start with a UTF-8 byte-order mark", "[io][mesh_reader]") {
   const auto dir = vgrade::test::scratch_dir("mesh-bom");
   const TriangleMesh box = vgrade::test::make_box({0, 0, 0}, {1, 2, 3});
