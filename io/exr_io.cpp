@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <exception>
 #include <set>
 #include <system_error>
@@ -153,10 +154,13 @@ ExrImage read_exr(const std::filesystem::path& path) {
     Imf::InputFile file(path.c_str());
     const Imf::Header& header = file.header();
     const Imath::Box2i window = header.dataWindow();
-    image.width = window.max.x - window.min.x + 1;
-    image.height = window.max.y - window.min.y + 1;
-    if (image.width <= 0 || image.height <= 0)
-      throw InputError(source, "", "EXR has an empty data window");
+    const std::int64_t w = std::int64_t{window.max.x} - window.min.x + 1;
+    const std::int64_t h = std::int64_t{window.max.y} - window.min.y + 1;
+    if (w <= 0 || h <= 0) throw InputError(source, "", "EXR has an empty data window");
+    if (w > (1 << 24) || h > (1 << 24))
+      throw InputError(source, "", "EXR data window is too large");
+    image.width = static_cast<int>(w);
+    image.height = static_cast<int>(h);
     const std::size_t pixels =
         static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
 
@@ -170,6 +174,12 @@ ExrImage read_exr(const std::filesystem::path& path) {
       if (sorted_wanted == names) names = std::move(wanted);  // else: file was edited; keep EXR order
     }
 
+    // A corrupt or hostile header must not make us allocate without bound.
+    constexpr double kMaxFloats = 1u << 30;
+    if (static_cast<double>(pixels) * static_cast<double>(names.size()) > kMaxFloats)
+      throw InputError(source, "", "EXR is too large (" + std::to_string(image.width) + "x" +
+                                       std::to_string(image.height) + " pixels, " +
+                                       std::to_string(names.size()) + " channels)");
     image.channels.resize(names.size());
     Imf::FrameBuffer frame;
     for (std::size_t i = 0; i < names.size(); ++i) {
