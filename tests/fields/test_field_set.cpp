@@ -393,7 +393,7 @@ TEST_CASE("field set budget names the mesh and suggests a voxel size", "[fields]
   SdfSettings st;
   st.voxel_mm = 0.005;
   FieldSetOptions opt;
-  opt.budget.max_voxels = 2'000'000;
+  opt.budget.max_voxels = 500'000;
   ChannelSpec ch;
   ch.name = "esp";
   ch.fields = {region(1.0, 0.0)};
