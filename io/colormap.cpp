@@ -17,14 +17,22 @@ struct Anchor {
 
 // matplotlib viridis (CC0), entries 0, 16, 32, ..., 240 and 255 of 256; t = index / 255.
 constexpr std::array<Anchor, 17> kViridis = {{
-    {0.0 / 255, 0.267004, 0.004874, 0.329415},   {16.0 / 255, 0.282327, 0.094955, 0.417331},
-    {32.0 / 255, 0.278826, 0.175490, 0.483397},  {48.0 / 255, 0.258965, 0.251537, 0.524736},
-    {64.0 / 255, 0.229739, 0.322361, 0.545706},  {80.0 / 255, 0.199430, 0.387607, 0.554642},
-    {96.0 / 255, 0.172719, 0.448791, 0.557885},  {112.0 / 255, 0.149039, 0.508051, 0.557250},
-    {128.0 / 255, 0.127568, 0.566949, 0.550556}, {144.0 / 255, 0.120638, 0.625828, 0.533488},
-    {160.0 / 255, 0.157851, 0.683765, 0.501686}, {176.0 / 255, 0.246070, 0.738910, 0.452024},
-    {192.0 / 255, 0.369214, 0.788888, 0.382914}, {208.0 / 255, 0.515992, 0.831158, 0.294279},
-    {224.0 / 255, 0.678489, 0.863742, 0.189503}, {240.0 / 255, 0.845561, 0.887322, 0.099702},
+    {0.0 / 255, 0.267004, 0.004874, 0.329415},
+    {16.0 / 255, 0.282327, 0.094955, 0.417331},
+    {32.0 / 255, 0.278826, 0.175490, 0.483397},
+    {48.0 / 255, 0.258965, 0.251537, 0.524736},
+    {64.0 / 255, 0.229739, 0.322361, 0.545706},
+    {80.0 / 255, 0.199430, 0.387607, 0.554642},
+    {96.0 / 255, 0.172719, 0.448791, 0.557885},
+    {112.0 / 255, 0.149039, 0.508051, 0.557250},
+    {128.0 / 255, 0.127568, 0.566949, 0.550556},
+    {144.0 / 255, 0.120638, 0.625828, 0.533488},
+    {160.0 / 255, 0.157851, 0.683765, 0.501686},
+    {176.0 / 255, 0.246070, 0.738910, 0.452024},
+    {192.0 / 255, 0.369214, 0.788888, 0.382914},
+    {208.0 / 255, 0.515992, 0.831158, 0.294279},
+    {224.0 / 255, 0.678489, 0.863742, 0.189503},
+    {240.0 / 255, 0.845561, 0.887322, 0.099702},
     {255.0 / 255, 0.993248, 0.906157, 0.143936},
 }};
 
@@ -99,7 +107,8 @@ int legend_width_px(const ColorScale& scale, const LegendOptions& options) {
   int widest = 0;
   for (int i = 0; i < ticks; ++i) {
     const double v = scale.min_value + (scale.max_value - scale.min_value) * i / (ticks - 1);
-    widest = std::max(widest, Canvas::text_width(tick_label(scale, v, options.decimals), options.font_scale));
+    widest = std::max(
+        widest, Canvas::text_width(tick_label(scale, v, options.decimals), options.font_scale));
   }
   const int bar_and_ticks = options.bar_width_px + kLabelOffset;
   return std::max(bar_and_ticks + widest, Canvas::text_width(options.label, options.font_scale));
@@ -129,8 +138,8 @@ void draw_legend(Canvas& canvas, int x, int y, int height_px, const ColorScale& 
     const double v = scale.min_value + (scale.max_value - scale.min_value) * t;
     const int ty = y + static_cast<int>(std::lround((1.0 - t) * (height_px - 1)));
     canvas.fill_rect(x + bar_w + 1, ty, x + bar_w + 1 + kTickLength, ty + 1, ink);
-    canvas.draw_text(x + bar_w + kLabelOffset, ty - glyph_h / 2, tick_label(scale, v, options.decimals),
-                     ink, fs);
+    canvas.draw_text(x + bar_w + kLabelOffset, ty - glyph_h / 2,
+                     tick_label(scale, v, options.decimals), ink, fs);
   }
   if (!options.label.empty())
     canvas.draw_text(x, y - 3 - glyph_h - glyph_h / 2, options.label, ink, fs);

@@ -40,9 +40,9 @@ ColorScale signed_distance_scale(double max_abs_mm);
 
 /// How a legend is laid out.
 struct LegendOptions {
-  std::string label;         ///< drawn above the bar (e.g. "ESP" or "SDF MM"); may be empty
-  int ticks = 5;             ///< labelled values, evenly spaced from min to max (>= 2)
-  int decimals = 2;          ///< digits after the point of the tick labels
+  std::string label;  ///< drawn above the bar (e.g. "ESP" or "SDF MM"); may be empty
+  int ticks = 5;      ///< labelled values, evenly spaced from min to max (>= 2)
+  int decimals = 2;   ///< digits after the point of the tick labels
   int bar_width_px = 14;
   int font_scale = 1;
   Rgb text_color{0, 0, 0};

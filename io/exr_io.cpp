@@ -30,11 +30,20 @@ namespace {
 constexpr const char* kChannelOrderAttribute = "vgradeChannelOrder";
 
 bool is_reserved_attribute(const std::string& name) {
-  static const std::set<std::string> reserved = {
-      "channels",    "compression",        "dataWindow",        "displayWindow",
-      "lineOrder",   "pixelAspectRatio",   "screenWindowCenter", "screenWindowWidth",
-      "tiles",       "type",               "name",              "version",
-      "chunkCount",  kChannelOrderAttribute};
+  static const std::set<std::string> reserved = {"channels",
+                                                 "compression",
+                                                 "dataWindow",
+                                                 "displayWindow",
+                                                 "lineOrder",
+                                                 "pixelAspectRatio",
+                                                 "screenWindowCenter",
+                                                 "screenWindowWidth",
+                                                 "tiles",
+                                                 "type",
+                                                 "name",
+                                                 "version",
+                                                 "chunkCount",
+                                                 kChannelOrderAttribute};
   return reserved.count(name) > 0;
 }
 
@@ -78,16 +87,16 @@ void write_exr(const std::filesystem::path& path, int width, int height,
                const std::vector<ExrChannel>& channels, const ExrAttributes& attributes) {
   const std::string source = path.string();
   if (width <= 0 || height <= 0)
-    throw InputError(source, "", "EXR size must be positive, got " + std::to_string(width) +
-                                     "x" + std::to_string(height));
+    throw InputError(
+        source, "",
+        "EXR size must be positive, got " + std::to_string(width) + "x" + std::to_string(height));
   if (channels.empty()) throw InputError(source, "", "an EXR needs at least one channel");
   const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   std::set<std::string> seen;
   for (const ExrChannel& c : channels) {
     if (c.name.empty() || c.name.find('\n') != std::string::npos)
       throw InputError(source, "", "EXR channel names must be non-empty single-line text");
-    if (!seen.insert(c.name).second)
-      throw InputError(source, c.name, "channel name appears twice");
+    if (!seen.insert(c.name).second) throw InputError(source, c.name, "channel name appears twice");
     if (c.values.size() != pixels)
       throw InputError(source, c.name,
                        "channel has " + std::to_string(c.values.size()) + " values, expected " +
@@ -120,9 +129,10 @@ void write_exr(const std::filesystem::path& path, int width, int height,
 
   Imf::FrameBuffer frame;
   for (const ExrChannel& c : channels)
-    frame.insert(c.name, Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(
-                                                    c.values.data())),
-                                    sizeof(float), sizeof(float) * static_cast<std::size_t>(width)));
+    frame.insert(
+        c.name,
+        Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(c.values.data())),
+                   sizeof(float), sizeof(float) * static_cast<std::size_t>(width)));
 
   const std::filesystem::path temp = temp_name_for(path);
   std::error_code ec;
@@ -132,9 +142,11 @@ void write_exr(const std::filesystem::path& path, int width, int height,
     file.writePixels(height);
   } catch (const std::exception& e) {
     std::filesystem::remove(temp, ec);
-    const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+    const auto folder =
+        path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
     if (!std::filesystem::is_directory(folder))
-      throw InputError(source, "", "cannot write here: folder " + folder.string() + " does not exist");
+      throw InputError(source, "",
+                       "cannot write here: folder " + folder.string() + " does not exist");
     throw InputError(source, "", std::string("cannot write EXR: ") + e.what());
   }
   std::filesystem::rename(temp, path, ec);
@@ -167,27 +179,30 @@ ExrImage read_exr(const std::filesystem::path& path) {
     std::vector<std::string> names;
     for (auto it = header.channels().begin(); it != header.channels().end(); ++it)
       names.emplace_back(it.name());
-    if (const auto* order = header.findTypedAttribute<Imf::StringAttribute>(kChannelOrderAttribute)) {
+    if (const auto* order =
+            header.findTypedAttribute<Imf::StringAttribute>(kChannelOrderAttribute)) {
       std::vector<std::string> wanted = split_lines(order->value());
       std::vector<std::string> sorted_wanted = wanted;
       std::sort(sorted_wanted.begin(), sorted_wanted.end());
-      if (sorted_wanted == names) names = std::move(wanted);  // else: file was edited; keep EXR order
+      if (sorted_wanted == names)
+        names = std::move(wanted);  // else: file was edited; keep EXR order
     }
 
     // A corrupt or hostile header must not make us allocate without bound.
     constexpr double kMaxFloats = 1u << 30;
     if (static_cast<double>(pixels) * static_cast<double>(names.size()) > kMaxFloats)
-      throw InputError(source, "", "EXR is too large (" + std::to_string(image.width) + "x" +
-                                       std::to_string(image.height) + " pixels, " +
-                                       std::to_string(names.size()) + " channels)");
+      throw InputError(source, "",
+                       "EXR is too large (" + std::to_string(image.width) + "x" +
+                           std::to_string(image.height) + " pixels, " +
+                           std::to_string(names.size()) + " channels)");
     image.channels.resize(names.size());
     Imf::FrameBuffer frame;
     for (std::size_t i = 0; i < names.size(); ++i) {
       image.channels[i].name = names[i];
       image.channels[i].values.assign(pixels, 0.0f);
-      frame.insert(names[i], Imf::Slice::Make(Imf::FLOAT, image.channels[i].values.data(), window,
-                                              sizeof(float),
-                                              sizeof(float) * static_cast<std::size_t>(image.width)));
+      frame.insert(names[i], Imf::Slice::Make(
+                                 Imf::FLOAT, image.channels[i].values.data(), window, sizeof(float),
+                                 sizeof(float) * static_cast<std::size_t>(image.width)));
     }
     file.setFrameBuffer(frame);
     file.readPixels(window.min.y, window.max.y);

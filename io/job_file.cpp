@@ -75,15 +75,22 @@ std::string join(const std::vector<std::string>& items, const char* sep = ", ") 
 
 std::string type_phrase(const Json& j) {
   switch (j.type()) {
-    case Json::value_t::null: return "null";
-    case Json::value_t::object: return "an object";
-    case Json::value_t::array: return "an array";
-    case Json::value_t::string: return "a string";
-    case Json::value_t::boolean: return "a boolean";
+    case Json::value_t::null:
+      return "null";
+    case Json::value_t::object:
+      return "an object";
+    case Json::value_t::array:
+      return "an array";
+    case Json::value_t::string:
+      return "a string";
+    case Json::value_t::boolean:
+      return "a boolean";
     case Json::value_t::number_integer:
     case Json::value_t::number_unsigned:
-    case Json::value_t::number_float: return "a number";
-    default: return "an unsupported value";
+    case Json::value_t::number_float:
+      return "a number";
+    default:
+      return "an unsupported value";
   }
 }
 
@@ -158,14 +165,16 @@ PositionMap prescan(std::string_view text, const std::string& source, int max_de
       if (j >= text.size()) return positions;  // unterminated: nlohmann reports it
       std::string s(text.substr(start, j - start));
       std::size_t k = j + 1;
-      while (k < text.size() && (text[k] == ' ' || text[k] == '\t' || text[k] == '\n' || text[k] == '\r'))
+      while (k < text.size() &&
+             (text[k] == ' ' || text[k] == '\t' || text[k] == '\n' || text[k] == '\r'))
         ++k;
       if (!stack.empty() && stack.back().object && k < text.size() && text[k] == ':') {
         Frame& top = stack.back();
         top.key = s;
         if (!top.keys.insert(s).second)
-          throw InputError(source, path_of(stack.size()),
-                           "key appears twice in the same object (" + line_column_text(text, i) + ")");
+          throw InputError(
+              source, path_of(stack.size()),
+              "key appears twice in the same object (" + line_column_text(text, i) + ")");
         if (positions.size() < kMaxPositions) positions.emplace(path_of(stack.size()), i);
       }
       i = j;
@@ -357,7 +366,8 @@ class ObjectReader {
     const std::string s = v.get<std::string>();
     for (const auto& [n, e] : table)
       if (s == n) return e;
-    ctx_.fail(at(key), in_quotes(s) + " is not one of " + join(names, " | ") + did_you_mean(s, names));
+    ctx_.fail(at(key),
+              in_quotes(s) + " is not one of " + join(names, " | ") + did_you_mean(s, names));
   }
 
  private:
@@ -425,13 +435,13 @@ std::optional<Placement> parse_place(const Context& ctx, const Json& j, const st
   ObjectReader r(ctx, j, path, {"onto", "point", "ray", "embed_depth_mm"});
   Placement p;
   p.onto = r.required_string("onto");
-  if (r.has("point") == r.has("ray"))
-    ctx.fail(path, "give exactly one of point or ray");
+  if (r.has("point") == r.has("ray")) ctx.fail(path, "give exactly one of point or ray");
   if (r.has("point")) p.point = r.vec3("point", {});
   if (r.has("ray")) {
     ObjectReader ray(ctx, r.get("ray"), r.at("ray"), {"origin", "direction"});
     p.ray_origin = vec3_at(ctx, ray.required("origin"), ray.at("origin"), false);
-    p.ray_direction = normalized(vec3_at(ctx, ray.required("direction"), ray.at("direction"), true));
+    p.ray_direction =
+        normalized(vec3_at(ctx, ray.required("direction"), ray.at("direction"), true));
   }
   p.embed_depth_mm = r.number("embed_depth_mm", 0.0, Range::non_negative(1e4));
   return p;
@@ -474,7 +484,8 @@ std::vector<Part> parse_parts(const Context& ctx, const Json& j) {
                           {"child", PartRole::Child},
                           {"clipping", PartRole::Clipping}});
     part.mesh = resolve_file(ctx, r.at("mesh"), r.required_string("mesh"));
-    if (r.has("transform")) part.transform = parse_transform(ctx, r.get("transform"), r.at("transform"));
+    if (r.has("transform"))
+      part.transform = parse_transform(ctx, r.get("transform"), r.at("transform"));
     part.parent = r.string("parent", "", 64);
     if (r.has("parent") && part.parent.empty()) ctx.fail(r.at("parent"), "must not be empty");
     if (r.has("place")) {
@@ -502,7 +513,8 @@ std::vector<Part> parse_parts(const Context& ctx, const Json& j) {
   for (std::size_t i = 0; i < parts.size(); ++i) {
     if (!parts[i].parent.empty())
       check_reference(element(path, i) + ".parent", parts[i].parent, parts[i].name);
-    if (parts[i].place) check_reference(element(path, i) + ".place.onto", parts[i].place->onto, parts[i].name);
+    if (parts[i].place)
+      check_reference(element(path, i) + ".place.onto", parts[i].place->onto, parts[i].name);
   }
   // Parent cycles: follow each chain; a chain longer than the part count revisits a part.
   for (std::size_t i = 0; i < parts.size(); ++i) {
@@ -511,8 +523,7 @@ std::vector<Part> parse_parts(const Context& ctx, const Json& j) {
     while (!parts[k].parent.empty()) {
       k = index_of.at(parts[k].parent);
       chain.push_back(parts[k].name);
-      if (k == i)
-        ctx.fail(element(path, i) + ".parent", "parent cycle: " + join(chain, " -> "));
+      if (k == i) ctx.fail(element(path, i) + ".parent", "parent cycle: " + join(chain, " -> "));
       if (chain.size() > parts.size() + 1) break;  // cycle not through i: reported at its member
     }
   }
@@ -525,11 +536,11 @@ std::vector<Part> parse_parts(const Context& ctx, const Json& j) {
 }
 
 ProcessSettings parse_process(const Context& ctx, const Json& j) {
-  ObjectReader r(ctx, j, "process",
-                 {"layer_height_mm", "first_layer_height_mm", "bead_width_mm", "perimeters",
-                  "infill_density", "infill_angle_deg", "infill_pattern", "top_solid_layers",
-                  "bottom_solid_layers", "speeds", "slicing_direction", "min_segment_mm",
-                  "lead_mm"});
+  ObjectReader r(
+      ctx, j, "process",
+      {"layer_height_mm", "first_layer_height_mm", "bead_width_mm", "perimeters", "infill_density",
+       "infill_angle_deg", "infill_pattern", "top_solid_layers", "bottom_solid_layers", "speeds",
+       "slicing_direction", "min_segment_mm", "lead_mm"});
   ProcessSettings p;
   p.layer_height_mm = r.number("layer_height_mm", p.layer_height_mm, Range::positive(100));
   p.first_layer_height_mm = r.optional_number("first_layer_height_mm", Range::positive(100));
@@ -544,11 +555,12 @@ ProcessSettings parse_process(const Context& ctx, const Json& j) {
   p.top_solid_layers = r.integer("top_solid_layers", p.top_solid_layers, 0, 1000);
   p.bottom_solid_layers = r.integer("bottom_solid_layers", p.bottom_solid_layers, 0, 1000);
   if (r.has("speeds")) {
-    ObjectReader s(ctx, r.get("speeds"), r.at("speeds"),
-                   {"outer_perimeter_mm_s", "perimeter_mm_s", "infill_mm_s", "skin_mm_s",
-                    "first_layer_mm_s"});
+    ObjectReader s(
+        ctx, r.get("speeds"), r.at("speeds"),
+        {"outer_perimeter_mm_s", "perimeter_mm_s", "infill_mm_s", "skin_mm_s", "first_layer_mm_s"});
     const Range speed = Range::positive(10000);
-    p.speeds.outer_perimeter_mm_s = s.number("outer_perimeter_mm_s", p.speeds.outer_perimeter_mm_s, speed);
+    p.speeds.outer_perimeter_mm_s =
+        s.number("outer_perimeter_mm_s", p.speeds.outer_perimeter_mm_s, speed);
     p.speeds.perimeter_mm_s = s.number("perimeter_mm_s", p.speeds.perimeter_mm_s, speed);
     p.speeds.infill_mm_s = s.number("infill_mm_s", p.speeds.infill_mm_s, speed);
     p.speeds.skin_mm_s = s.number("skin_mm_s", p.speeds.skin_mm_s, speed);
@@ -577,15 +589,17 @@ std::string code_block(const Context& ctx, const ObjectReader& r, const std::str
 
 OutputSettings parse_output(const Context& ctx, const Json& j, const std::string& job_name) {
   static const std::vector<std::string> common = {
-      "dialect", "gcode_file", "coordinate_decimals", "feed_decimals", "channel_words",
-      "type_names", "travel_speed_mm_s", "z_hop_mm", "start_code", "end_code", "header"};
+      "dialect",           "gcode_file",    "coordinate_decimals",
+      "feed_decimals",     "channel_words", "type_names",
+      "travel_speed_mm_s", "z_hop_mm",      "start_code",
+      "end_code",          "header"};
   static const std::vector<std::string> directed_energy = {"process_on_code", "process_off_code"};
   static const std::vector<std::string> esp_only = {"esp_decimals"};
   static const std::vector<std::string> power_only = {"power_decimals"};
   static const std::vector<std::string> marlin_only = {
-      "filament_diameter_mm", "relative_extrusion", "bead_area", "extrusion_decimals",
-      "retract_length_mm", "retract_speed_mm_s", "retract_min_travel_mm",
-      "hotend_temperature_c", "bed_temperature_c"};
+      "filament_diameter_mm",  "relative_extrusion",   "bead_area",
+      "extrusion_decimals",    "retract_length_mm",    "retract_speed_mm_s",
+      "retract_min_travel_mm", "hotend_temperature_c", "bed_temperature_c"};
   std::vector<std::string> all = common;
   for (const auto* list : {&directed_energy, &esp_only, &power_only, &marlin_only})
     all.insert(all.end(), list->begin(), list->end());
@@ -624,7 +638,8 @@ OutputSettings parse_output(const Context& ctx, const Json& j, const std::string
   if (r.has("channel_words")) {
     const Json& list = r.get("channel_words");
     if (!list.is_array())
-      ctx.fail(r.at("channel_words"), "expected an array of {channel, word, ...}, got " + type_phrase(list));
+      ctx.fail(r.at("channel_words"),
+               "expected an array of {channel, word, ...}, got " + type_phrase(list));
     for (std::size_t i = 0; i < list.size(); ++i) {
       ObjectReader w(ctx, list[i], element(r.at("channel_words"), i),
                      {"channel", "word", "decimals", "every_move", "required"});
@@ -644,17 +659,23 @@ OutputSettings parse_output(const Context& ctx, const Json& j, const std::string
                             {{"prusa", GcodeTypeNames::Prusa}, {"cura", GcodeTypeNames::Cura}});
   g.process_on_code = r.string("process_on_code", g.process_on_code, 256);
   g.process_off_code = r.string("process_off_code", g.process_off_code, 256);
-  g.travel_speed_mm_s = r.number("travel_speed_mm_s", g.travel_speed_mm_s, Range::non_negative(10000));
+  g.travel_speed_mm_s =
+      r.number("travel_speed_mm_s", g.travel_speed_mm_s, Range::non_negative(10000));
   g.z_hop_mm = r.number("z_hop_mm", g.z_hop_mm, Range::non_negative(1000));
-  g.filament_diameter_mm = r.number("filament_diameter_mm", g.filament_diameter_mm, Range::positive(50));
+  g.filament_diameter_mm =
+      r.number("filament_diameter_mm", g.filament_diameter_mm, Range::positive(50));
   g.relative_extrusion = r.boolean("relative_extrusion", g.relative_extrusion);
   g.bead_area = r.choice("bead_area", g.bead_area,
                          {{"stadium", BeadArea::Stadium}, {"rectangle", BeadArea::Rectangle}});
   g.extrusion_decimals = r.integer("extrusion_decimals", g.extrusion_decimals, 0, 9);
-  g.retract_length_mm = r.number("retract_length_mm", g.retract_length_mm, Range::non_negative(100));
-  g.retract_speed_mm_s = r.number("retract_speed_mm_s", g.retract_speed_mm_s, Range::positive(1000));
-  g.retract_min_travel_mm = r.number("retract_min_travel_mm", g.retract_min_travel_mm, Range::non_negative(1e4));
-  g.hotend_temperature_c = r.number("hotend_temperature_c", g.hotend_temperature_c, Range::closed(0, 500));
+  g.retract_length_mm =
+      r.number("retract_length_mm", g.retract_length_mm, Range::non_negative(100));
+  g.retract_speed_mm_s =
+      r.number("retract_speed_mm_s", g.retract_speed_mm_s, Range::positive(1000));
+  g.retract_min_travel_mm =
+      r.number("retract_min_travel_mm", g.retract_min_travel_mm, Range::non_negative(1e4));
+  g.hotend_temperature_c =
+      r.number("hotend_temperature_c", g.hotend_temperature_c, Range::closed(0, 500));
   g.bed_temperature_c = r.number("bed_temperature_c", g.bed_temperature_c, Range::closed(0, 200));
   if (r.has("start_code")) g.start_code = code_block(ctx, r, "start_code");
   if (r.has("end_code")) g.end_code = code_block(ctx, r, "end_code");
@@ -663,16 +684,18 @@ OutputSettings parse_output(const Context& ctx, const Json& j, const std::string
 }
 
 fields::SdfSettings parse_sdf(const Context& ctx, const Json& j) {
-  ObjectReader r(ctx, j, "fields",
-                 {"voxel_mm", "band_voxels", "exterior_band_voxels", "interior_band_voxels",
-                  "fill_interior"});
+  ObjectReader r(
+      ctx, j, "fields",
+      {"voxel_mm", "band_voxels", "exterior_band_voxels", "interior_band_voxels", "fill_interior"});
   fields::SdfSettings s;
   s.voxel_mm = r.number("voxel_mm", s.voxel_mm, Range::closed(0.001, 100));
   // band_voxels sets both half-widths; the specific keys override it.
   const double band = r.number("band_voxels", s.exterior_band_voxels, Range::closed(1, 1000));
   if (r.has("band_voxels")) s.exterior_band_voxels = s.interior_band_voxels = band;
-  s.exterior_band_voxels = r.number("exterior_band_voxels", s.exterior_band_voxels, Range::closed(1, 1000));
-  s.interior_band_voxels = r.number("interior_band_voxels", s.interior_band_voxels, Range::closed(1, 1000));
+  s.exterior_band_voxels =
+      r.number("exterior_band_voxels", s.exterior_band_voxels, Range::closed(1, 1000));
+  s.interior_band_voxels =
+      r.number("interior_band_voxels", s.interior_band_voxels, Range::closed(1, 1000));
   s.fill_interior = r.boolean("fill_interior", s.fill_interior);
   return s;
 }
@@ -706,14 +729,16 @@ void check_expression(const Context& ctx, const std::string& path, const std::st
   auto ident_start = [](char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; };
   auto ident_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
   for (std::size_t i = 0; i < expr.size();) {
-    const bool after_digit = i > 0 && (std::isdigit(static_cast<unsigned char>(expr[i - 1])) || expr[i - 1] == '.');
+    const bool after_digit =
+        i > 0 && (std::isdigit(static_cast<unsigned char>(expr[i - 1])) || expr[i - 1] == '.');
     if (ident_start(expr[i]) && !after_digit) {  // skip exponents such as 1e5
       std::size_t j = i;
       while (j < expr.size() && ident_char(expr[j])) ++j;
       const std::string id = expr.substr(i, j - i);
       if (id.size() > 2 && id.rfind("d_", 0) == 0 && !parts.contains(id.substr(2)))
         ctx.fail(path, in_quotes(id) + " refers to no part" +
-                           did_you_mean(id.substr(2), parts.names) + "; parts: " + join(parts.names));
+                           did_you_mean(id.substr(2), parts.names) +
+                           "; parts: " + join(parts.names));
       i = j;
     } else {
       ++i;
@@ -724,7 +749,9 @@ void check_expression(const Context& ctx, const std::string& path, const std::st
 fields::FieldSpec parse_field(const Context& ctx, const Json& j, const std::string& path,
                               const PartNames& parts) {
   if (!j.is_object()) ctx.fail(path, "expected a field object, got " + type_phrase(j));
-  if (!j.contains("type")) ctx.fail(child(path, "type"), "missing (required): region | ramp | expression | volume | image");
+  if (!j.contains("type"))
+    ctx.fail(child(path, "type"),
+             "missing (required): region | ramp | expression | volume | image");
   const Json& type_json = j.at("type");
   if (!type_json.is_string())
     ctx.fail(child(path, "type"), "expected a string, got " + type_phrase(type_json));
@@ -734,14 +761,15 @@ fields::FieldSpec parse_field(const Context& ctx, const Json& j, const std::stri
       {"ramp", {"mesh", "d_from_mm", "d_to_mm", "value_from", "value_to", "clamp", "continuity"}},
       {"expression", {"expression", "constants"}},
       {"volume", {"file", "grid", "transform"}},
-      {"image", {"file", "origin", "u_axis", "v_axis", "direction", "width_mm", "height_mm",
-                 "depth_mm", "value_black", "value_white"}}};
+      {"image",
+       {"file", "origin", "u_axis", "v_axis", "direction", "width_mm", "height_mm", "depth_mm",
+        "value_black", "value_white"}}};
   const auto kind = keys.find(type);
   if (kind == keys.end()) {
     std::vector<std::string> names;
     for (const auto& [n, k] : keys) names.push_back(n);
-    ctx.fail(child(path, "type"), in_quotes(type) + " is not one of " + join(names, " | ") +
-                                      did_you_mean(type, names));
+    ctx.fail(child(path, "type"),
+             in_quotes(type) + " is not one of " + join(names, " | ") + did_you_mean(type, names));
   }
   std::vector<std::string> allowed = {"type", "name"};
   allowed.insert(allowed.end(), kind->second.begin(), kind->second.end());
@@ -773,7 +801,8 @@ fields::FieldSpec parse_field(const Context& ctx, const Json& j, const std::stri
     check_expression(ctx, r.at("expression"), f.expression, parts);
     if (r.has("constants")) {
       const Json& c = r.get("constants");
-      if (!c.is_object()) ctx.fail(r.at("constants"), "expected an object {name: number}, got " + type_phrase(c));
+      if (!c.is_object())
+        ctx.fail(r.at("constants"), "expected an object {name: number}, got " + type_phrase(c));
       for (auto it = c.begin(); it != c.end(); ++it) {
         const std::string where = child(r.at("constants"), it.key());
         if (!is_identifier(it.key()) || it.key() == "x" || it.key() == "y" || it.key() == "z" ||
@@ -787,7 +816,8 @@ fields::FieldSpec parse_field(const Context& ctx, const Json& j, const std::stri
     fields::VolumeField f;
     f.file = resolve_file(ctx, r.at("file"), r.required_string("file"));
     f.grid = r.string("grid", "", 256);
-    if (r.has("transform")) f.transform = parse_transform(ctx, r.get("transform"), r.at("transform")).matrix();
+    if (r.has("transform"))
+      f.transform = parse_transform(ctx, r.get("transform"), r.at("transform")).matrix();
     spec.kind = f;
   } else {
     fields::ImageField f;
@@ -796,7 +826,8 @@ fields::FieldSpec parse_field(const Context& ctx, const Json& j, const std::stri
     f.u_axis = normalized(r.vec3("u_axis", f.u_axis, true));
     f.v_axis = normalized(r.vec3("v_axis", f.v_axis, true));
     f.direction = normalized(r.vec3("direction", f.direction, true));
-    if (length(cross(f.u_axis, f.v_axis)) < 1e-6) ctx.fail(r.at("v_axis"), "must not be parallel to u_axis");
+    if (length(cross(f.u_axis, f.v_axis)) < 1e-6)
+      ctx.fail(r.at("v_axis"), "must not be parallel to u_axis");
     f.width_mm = r.number("width_mm", f.width_mm, Range::positive(1e5));
     f.height_mm = r.number("height_mm", f.height_mm, Range::positive(1e5));
     f.depth_mm = r.number("depth_mm", f.depth_mm, Range::positive(1e5));
@@ -810,7 +841,8 @@ fields::FieldSpec parse_field(const Context& ctx, const Json& j, const std::stri
 std::vector<fields::ChannelSpec> parse_channels(const Context& ctx, const Json& j,
                                                 const PartNames& parts) {
   const std::string path = "channels";
-  if (!j.is_object()) ctx.fail(path, "expected an object {channel name: {...}}, got " + type_phrase(j));
+  if (!j.is_object())
+    ctx.fail(path, "expected an object {channel name: {...}}, got " + type_phrase(j));
   if (j.size() > 64) ctx.fail(path, "more than 64 channels");
   std::vector<fields::ChannelSpec> channels;
   for (auto it = j.begin(); it != j.end(); ++it) {
@@ -832,7 +864,8 @@ std::vector<fields::ChannelSpec> parse_channels(const Context& ctx, const Json& 
     c.tolerance = r.number("tolerance", c.tolerance, Range::positive(1e9));
     if (r.has("fields")) {
       const Json& list = r.get("fields");
-      if (!list.is_array()) ctx.fail(r.at("fields"), "expected an array of fields, got " + type_phrase(list));
+      if (!list.is_array())
+        ctx.fail(r.at("fields"), "expected an array of fields, got " + type_phrase(list));
       if (list.size() > 256) ctx.fail(r.at("fields"), "more than 256 fields");
       for (std::size_t i = 0; i < list.size(); ++i)
         c.fields.push_back(parse_field(ctx, list[i], element(r.at("fields"), i), parts));
@@ -848,19 +881,26 @@ std::vector<fields::ChannelSpec> parse_channels(const Context& ctx, const Json& 
 
 std::string_view to_string(PartRole role) {
   switch (role) {
-    case PartRole::Build: return "build";
-    case PartRole::Settings: return "settings";
-    case PartRole::Child: return "child";
-    case PartRole::Clipping: return "clipping";
+    case PartRole::Build:
+      return "build";
+    case PartRole::Settings:
+      return "settings";
+    case PartRole::Child:
+      return "child";
+    case PartRole::Clipping:
+      return "clipping";
   }
   return "?";
 }
 
 std::string_view to_string(InfillPattern pattern) {
   switch (pattern) {
-    case InfillPattern::Lines: return "lines";
-    case InfillPattern::Grid: return "grid";
-    case InfillPattern::Concentric: return "concentric";
+    case InfillPattern::Lines:
+      return "lines";
+    case InfillPattern::Grid:
+      return "grid";
+    case InfillPattern::Concentric:
+      return "concentric";
   }
   return "?";
 }
@@ -883,10 +923,11 @@ const Part& Job::build_part() const {
   throw InternalError("job has no build part (validation should have caught this)");
 }
 
-Job parse_job(std::string_view text, const std::string& source,
-              const std::filesystem::path& folder, const JobParseOptions& options) {
+Job parse_job(std::string_view text, const std::string& source, const std::filesystem::path& folder,
+              const JobParseOptions& options) {
   if (text.size() > options.max_bytes)
-    throw InputError(source, "", "job file is larger than " + std::to_string(options.max_bytes) + " bytes");
+    throw InputError(source, "",
+                     "job file is larger than " + std::to_string(options.max_bytes) + " bytes");
   const PositionMap positions = prescan(text, source, options.max_depth);
   Json root;
   try {
@@ -902,14 +943,16 @@ Job parse_job(std::string_view text, const std::string& source,
     // E.g. out_of_range.406 "number overflow parsing '1e999'" (no position is given).
     std::string what = e.what();
     const std::size_t bracket = what.find("] ");
-    throw InputError(source, "", "JSON error: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
+    throw InputError(
+        source, "",
+        "JSON error: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
   }
 
   Context ctx{source, folder, options, text, &positions};
-  ObjectReader r(ctx, root, "",
-                 {"version", "name", "description", "parts", "process", "output", "fields",
-                  "channels"},
-                 "a job object");
+  ObjectReader r(
+      ctx, root, "",
+      {"version", "name", "description", "parts", "process", "output", "fields", "channels"},
+      "a job object");
   Job job;
   job.source = source;
   job.folder = folder;
@@ -917,9 +960,12 @@ Job parse_job(std::string_view text, const std::string& source,
   if (!version.is_number() || version.get<double>() != 1.0)
     ctx.fail("version", "unsupported version " + version.dump() + "; this vgrade reads version 1");
   job.name = r.required_string("name", 128);
-  if (!std::all_of(job.name.begin(), job.name.end(), [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
-      }) || job.name.front() == '.')
+  if (!std::all_of(job.name.begin(), job.name.end(),
+                   [](char c) {
+                     return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' ||
+                            c == '.';
+                   }) ||
+      job.name.front() == '.')
     ctx.fail("name", "use letters, digits, '_', '-' and '.' only (it names output files)");
   r.string("description", "", 1 << 16);
   job.parts = parse_parts(ctx, r.required("parts"));
@@ -940,7 +986,8 @@ Job load_job(const std::filesystem::path& path, const JobParseOptions& options) 
   std::error_code ec;
   if (std::filesystem::is_regular_file(path, ec) &&
       std::filesystem::file_size(path, ec) > options.max_bytes)
-    throw InputError(path.string(), "", "job file is larger than " + std::to_string(options.max_bytes) + " bytes");
+    throw InputError(path.string(), "",
+                     "job file is larger than " + std::to_string(options.max_bytes) + " bytes");
   const std::string text = read_file(path);
   std::filesystem::path folder = path.parent_path();
   if (folder.empty()) folder = ".";

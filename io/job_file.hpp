@@ -62,20 +62,20 @@ struct Placement {
 
 /// Path-shaping overrides inside a settings part (unset = the process value).
 struct RegionOverrides {
-  std::optional<double> infill_density;    ///< 0..1
+  std::optional<double> infill_density;  ///< 0..1
   std::optional<double> infill_angle_deg;
-  std::optional<int> perimeters;           ///< 0..100
-  std::optional<bool> infill;              ///< false: no infill inside the region
+  std::optional<int> perimeters;  ///< 0..100
+  std::optional<bool> infill;     ///< false: no infill inside the region
 };
 
 struct Part {
-  std::string name;                    ///< identifier: [A-Za-z_][A-Za-z0-9_]*, unique
+  std::string name;  ///< identifier: [A-Za-z_][A-Za-z0-9_]*, unique
   PartRole role = PartRole::Build;
-  std::filesystem::path mesh;          ///< resolved against the job file's folder
+  std::filesystem::path mesh;  ///< resolved against the job file's folder
   PartTransform transform;
-  std::string parent;                  ///< empty = placed in the job frame
+  std::string parent;  ///< empty = placed in the job frame
   std::optional<Placement> place;
-  RegionOverrides settings;            ///< only for role Settings
+  RegionOverrides settings;  ///< only for role Settings
 };
 
 enum class InfillPattern { Lines, Grid, Concentric };
@@ -101,18 +101,18 @@ struct ProcessSettings {
   double infill_density = 1.0;                  ///< 0..1 (1 = solid)
   double infill_angle_deg = 45.0;               ///< first layer's infill direction
   InfillPattern infill_pattern = InfillPattern::Lines;
-  int top_solid_layers = 0;                     ///< 0..1000
-  int bottom_solid_layers = 0;                  ///< 0..1000
+  int top_solid_layers = 0;     ///< 0..1000
+  int bottom_solid_layers = 0;  ///< 0..1000
   ProcessSpeeds speeds;
-  Vec3 slicing_direction{0, 0, 1};              ///< job frame, unit vector
-  double min_segment_mm = 0.2;                  ///< shortest graded sub-segment, (0, 1000]
-  double lead_mm = 0.0;                         ///< set-point changes issued this early, ≥ 0
+  Vec3 slicing_direction{0, 0, 1};  ///< job frame, unit vector
+  double min_segment_mm = 0.2;      ///< shortest graded sub-segment, (0, 1000]
+  double lead_mm = 0.0;             ///< set-point changes issued this early, ≥ 0
 };
 
 /// Where and how G-code is written.
 struct OutputSettings {
-  std::string gcode_file;   ///< file name inside the output folder; default "<job name>.gcode"
-  GcodeOptions gcode;       ///< dialect and its options
+  std::string gcode_file;  ///< file name inside the output folder; default "<job name>.gcode"
+  GcodeOptions gcode;      ///< dialect and its options
 };
 
 /// A validated job. Paths are absolute or relative to the current directory (already
@@ -136,9 +136,9 @@ struct Job {
 
 /// Limits and checks of the parser.
 struct JobParseOptions {
-  bool check_files_exist = true;                ///< mesh, image and volume files must exist
-  std::size_t max_bytes = 16u << 20;            ///< larger files are refused
-  int max_depth = 32;                           ///< deepest [ / { nesting accepted
+  bool check_files_exist = true;      ///< mesh, image and volume files must exist
+  std::size_t max_bytes = 16u << 20;  ///< larger files are refused
+  int max_depth = 32;                 ///< deepest [ / { nesting accepted
 };
 
 /// Reads and validates the job file at `path`; relative paths inside resolve against its
@@ -147,8 +147,8 @@ Job load_job(const std::filesystem::path& path, const JobParseOptions& options =
 
 /// Parses job text. `source` names the file in errors; relative paths resolve against
 /// `folder`.
-Job parse_job(std::string_view text, const std::string& source,
-              const std::filesystem::path& folder, const JobParseOptions& options = {});
+Job parse_job(std::string_view text, const std::string& source, const std::filesystem::path& folder,
+              const JobParseOptions& options = {});
 
 /// The world transform of every part (index-aligned with job.parts): a part without parent
 /// gets its own matrix; a child gets world(parent) · own, so it moves with its parent.

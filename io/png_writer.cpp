@@ -16,8 +16,8 @@ namespace {
 // libpng reports errors by longjmp. Everything between setjmp and the possible longjmp is
 // plain C data (no destructors are skipped); the C++ containers live in the callers.
 struct PngContext {
-  std::string* out = nullptr;        // encoder output
-  const std::string* in = nullptr;   // decoder input
+  std::string* out = nullptr;       // encoder output
+  const std::string* in = nullptr;  // decoder input
   std::size_t in_pos = 0;
   char message[256] = {};
 };
@@ -150,8 +150,8 @@ struct DecodeTarget {
 png_bytep* allocate_rows(void* user, const DecodedHeader& header) {
   auto* target = static_cast<DecodeTarget*>(user);
   try {
-    target->image = Image8(static_cast<int>(header.width), static_cast<int>(header.height),
-                           header.channels);
+    target->image =
+        Image8(static_cast<int>(header.width), static_cast<int>(header.height), header.channels);
     target->rows.resize(header.height);
     for (png_uint_32 y = 0; y < header.height; ++y)
       target->rows[y] = target->image.at(0, static_cast<int>(y));
@@ -165,12 +165,14 @@ png_bytep* allocate_rows(void* user, const DecodedHeader& header) {
 
 std::string encode_png(const Image8& image) {
   if (image.channels != 1 && image.channels != 3 && image.channels != 4)
-    throw InputError("png", "", "channels must be 1, 3 or 4, got " + std::to_string(image.channels));
+    throw InputError("png", "",
+                     "channels must be 1, 3 or 4, got " + std::to_string(image.channels));
   if (image.width <= 0 || image.height <= 0 || image.width > 65535 || image.height > 65535)
     throw InputError("png", "",
                      "image size " + std::to_string(image.width) + "x" +
                          std::to_string(image.height) + " is outside 1..65535");
-  const std::size_t expected = static_cast<std::size_t>(image.width) * image.height * image.channels;
+  const std::size_t expected =
+      static_cast<std::size_t>(image.width) * image.height * image.channels;
   if (image.pixels.size() != expected)
     throw InputError("png", "",
                      "pixel buffer holds " + std::to_string(image.pixels.size()) +

@@ -16,12 +16,17 @@ namespace vgrade::io {
 struct Image8 {
   int width = 0;
   int height = 0;
-  int channels = 3;  ///< 1 (gray), 3 (RGB) or 4 (RGBA)
+  int channels = 3;                  ///< 1 (gray), 3 (RGB) or 4 (RGBA)
   std::vector<std::uint8_t> pixels;  ///< width * height * channels bytes
 
   Image8() = default;
-  Image8(int w, int h, int c) : width(w), height(h), channels(c),
-      pixels(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * static_cast<std::size_t>(c), 0) {}
+  Image8(int w, int h, int c)
+      : width(w),
+        height(h),
+        channels(c),
+        pixels(
+            static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * static_cast<std::size_t>(c),
+            0) {}
   std::uint8_t* at(int x, int y) {
     return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels;
   }

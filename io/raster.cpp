@@ -137,8 +137,9 @@ View fit_view(Vec2 min_mm, Vec2 max_mm, int width_px, int height_px, int margin_
 
 Canvas::Canvas(int width_px, int height_px, Rgb background) {
   if (width_px <= 0 || height_px <= 0 || width_px > 16384 || height_px > 16384)
-    throw InputError("canvas", "", "size " + std::to_string(width_px) + "x" +
-                                       std::to_string(height_px) + " is outside 1..16384");
+    throw InputError("canvas", "",
+                     "size " + std::to_string(width_px) + "x" + std::to_string(height_px) +
+                         " is outside 1..16384");
   image_ = Image8(width_px, height_px, 3);
   for (std::size_t i = 0; i < image_.pixels.size(); i += 3) {
     image_.pixels[i] = background.r;
@@ -179,8 +180,8 @@ void Canvas::fill_rect(int x0, int y0, int x1, int y1, Rgb color) {
     for (int x = x0; x < x1; ++x) set_pixel(x, y, color);
 }
 
-void Canvas::accumulate_segment(std::vector<float>& coverage, int x0, int y0, int w, int h,
-                                Vec2 a, Vec2 b, double half_width) const {
+void Canvas::accumulate_segment(std::vector<float>& coverage, int x0, int y0, int w, int h, Vec2 a,
+                                Vec2 b, double half_width) const {
   const std::array<Vec2, 2> ends{a, b};
   const PixelBox box = box_of(ends, half_width + 1.0, width(), height());
   for (int y = std::max(box.y0, y0); y < std::min(box.y1, y0 + h); ++y)
@@ -232,7 +233,8 @@ void Canvas::draw_polyline(std::span<const Vec2> points, double width_px, Rgb co
   if (points.size() == 1)
     accumulate_segment(coverage, box.x0, box.y0, box.w(), box.h(), points[0], points[0], half);
   if (closed && points.size() > 2)
-    accumulate_segment(coverage, box.x0, box.y0, box.w(), box.h(), points.back(), points.front(), half);
+    accumulate_segment(coverage, box.x0, box.y0, box.w(), box.h(), points.back(), points.front(),
+                       half);
   blend_coverage(coverage, box.x0, box.y0, box.w(), box.h(), color);
 }
 
@@ -262,8 +264,10 @@ void Canvas::fill_polygon(std::span<const Polygon> rings, Rgb color) {
       }
       std::sort(xs.begin(), xs.end());
       for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
-        const double xa = std::clamp(xs[k], static_cast<double>(box.x0), static_cast<double>(box.x1));
-        const double xb = std::clamp(xs[k + 1], static_cast<double>(box.x0), static_cast<double>(box.x1));
+        const double xa =
+            std::clamp(xs[k], static_cast<double>(box.x0), static_cast<double>(box.x1));
+        const double xb =
+            std::clamp(xs[k + 1], static_cast<double>(box.x0), static_cast<double>(box.x1));
         if (!(xb > xa)) continue;
         const int ia = static_cast<int>(std::floor(xa)), ib = static_cast<int>(std::floor(xb));
         const float w = 1.0f / kSub;
@@ -297,7 +301,8 @@ void Canvas::draw_text(int x, int y, std::string_view text, Rgb color, int scale
 int Canvas::text_width(std::string_view text, int scale) {
   scale = std::max(scale, 1);
   if (text.empty()) return 0;
-  return static_cast<int>(text.size()) * kGlyphAdvance * scale - (kGlyphAdvance - kGlyphWidth) * scale;
+  return static_cast<int>(text.size()) * kGlyphAdvance * scale -
+         (kGlyphAdvance - kGlyphWidth) * scale;
 }
 
 void Canvas::write_png(const std::filesystem::path& path) const { io::write_png(path, image_); }

@@ -27,9 +27,9 @@ struct Rgb {
 
 /// Maps a millimetre rectangle (y up) onto pixels (y down), keeping the aspect ratio.
 struct View {
-  Vec2 min_mm{};            ///< world point shown at the lower-left of the fitted area
+  Vec2 min_mm{};  ///< world point shown at the lower-left of the fitted area
   double px_per_mm = 1.0;
-  Vec2 offset_px{};         ///< pixel position of min_mm before the y flip
+  Vec2 offset_px{};  ///< pixel position of min_mm before the y flip
   int height_px = 0;
 
   Vec2 to_px(Vec2 mm) const {

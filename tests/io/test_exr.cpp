@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -34,13 +33,12 @@ TEST_CASE("EXR round trip: channels, known pixels and attributes", "[io][exr]") 
   channels[1].values[0] = std::numeric_limits<float>::quiet_NaN();  // "no value" marker survives
   channels[0].values[static_cast<std::size_t>(5 * w + 7)] = -1234.5f;
 
-  const io::ExrAttributes attributes = {
-      {"planeOrigin", Vec3{-87.5, 6.0, 0.25}},
-      {"planeU", Vec3{1, 0, 0}},
-      {"planeV", Vec3{0, 0, 1}},
-      {"pixelSizeMm", 0.125},
-      {"layer", 42},
-      {"channelUnits", std::string("mm;ratio;index")}};
+  const io::ExrAttributes attributes = {{"planeOrigin", Vec3{-87.5, 6.0, 0.25}},
+                                        {"planeU", Vec3{1, 0, 0}},
+                                        {"planeV", Vec3{0, 0, 1}},
+                                        {"pixelSizeMm", 0.125},
+                                        {"layer", 42},
+                                        {"channelUnits", std::string("mm;ratio;index")}};
 
   const auto dir = test::scratch_dir("exr");
   const auto path = dir / "slice.exr";
@@ -59,7 +57,8 @@ TEST_CASE("EXR round trip: channels, known pixels and attributes", "[io][exr]") 
       REQUIRE(img.channels[c].values[i] == channels[c].values[i]);  // FLOAT + ZIP is lossless
   CHECK(std::isnan(img.find("esp")->values[0]));
   CHECK(img.find("sdf_leaf")->values[static_cast<std::size_t>(5 * w + 7)] == -1234.5f);
-  CHECK(img.find("B")->values[static_cast<std::size_t>(10 * w + 18)] == static_cast<float>(10 * w + 18));
+  CHECK(img.find("B")->values[static_cast<std::size_t>(10 * w + 18)] ==
+        static_cast<float>(10 * w + 18));
   CHECK(img.find("missing") == nullptr);
 
   CHECK(img.attributes.size() == attributes.size());
@@ -79,7 +78,7 @@ TEST_CASE("EXR rejects inconsistent input and leaves no file behind", "[io][exr]
   const auto dir = test::scratch_dir("exr-bad");
   const auto path = dir / "bad.exr";
   std::vector<io::ExrChannel> ok = {{"a", std::vector<float>(6, 1.0f)}};
-  CHECK_THROWS_AS(io::write_exr(path, 3, 3, ok), InputError);           // 6 values, 9 pixels
+  CHECK_THROWS_AS(io::write_exr(path, 3, 3, ok), InputError);  // 6 values, 9 pixels
   CHECK_THROWS_AS(io::write_exr(path, 0, 2, ok), InputError);
   CHECK_THROWS_AS(io::write_exr(path, 3, 2, {}), InputError);
   std::vector<io::ExrChannel> twice = {{"a", std::vector<float>(6)}, {"a", std::vector<float>(6)}};

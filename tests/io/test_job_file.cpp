@@ -1,6 +1,5 @@
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -190,7 +189,10 @@ TEST_CASE("Invalid jobs name the JSON path at fault", "[io][job]") {
   const std::vector<Case> cases = {
       {"zero scale", [](Json& j) { j["parts"][1]["transform"]["scale"] = 0; },
        "parts[1].transform.scale", "must be > 0"},
-      {"negative scale component", [](Json& j) { j["parts"][1]["transform"]["scale"] = {1, -1, 1}; },
+      {"negative scale component",
+       [](Json& j) {
+         j["parts"][1]["transform"]["scale"] = {1, -1, 1};
+       },
        "parts[1].transform.scale[1]", "must be > 0"},
       {"typo in a process key", [](Json& j) { j["process"]["layer_hieght_mm"] = 0.5; },
        "process.layer_hieght_mm", "did you mean \"layer_height_mm\""},
@@ -200,30 +202,32 @@ TEST_CASE("Invalid jobs name the JSON path at fault", "[io][job]") {
        "process.bead_width_mm", "expected a number, got a string"},
       {"missing mesh file", [](Json& j) { j["parts"][0]["mesh"] = "meshes/missing.stl"; },
        "parts[0].mesh", "file not found"},
-      {"missing mesh key", [](Json& j) { j["parts"][0].erase("mesh"); },
-       "parts[0].mesh", "missing (required)"},
-      {"self parent", [](Json& j) { j["parts"][1]["parent"] = "leaf"; },
-       "parts[1].parent", "itself"},
-      {"parent cycle", [](Json& j) { j["parts"][0]["parent"] = "leaf"; },
-       "parts[0].parent", "parent cycle: wall -> leaf -> wall"},
-      {"unknown parent", [](Json& j) { j["parts"][1]["parent"] = "wal"; },
-       "parts[1].parent", "did you mean \"wall\""},
-      {"two build parts", [](Json& j) { j["parts"][1]["role"] = "build"; },
-       "parts", "exactly one part must have role \"build\", found 2"},
-      {"misspelt role", [](Json& j) { j["parts"][1]["role"] = "childe"; },
-       "parts[1].role", "did you mean \"child\""},
-      {"duplicate part name", [](Json& j) { j["parts"][2]["name"] = "wall"; },
-       "parts[2].name", "already the name of parts[0]"},
-      {"bad part name", [](Json& j) { j["parts"][2]["name"] = "3d zone"; },
-       "parts[2].name", "not a valid part name"},
-      {"unknown part in a field", [](Json& j) { j["channels"]["esp"]["fields"][0]["mesh"] = "lef"; },
+      {"missing mesh key", [](Json& j) { j["parts"][0].erase("mesh"); }, "parts[0].mesh",
+       "missing (required)"},
+      {"self parent", [](Json& j) { j["parts"][1]["parent"] = "leaf"; }, "parts[1].parent",
+       "itself"},
+      {"parent cycle", [](Json& j) { j["parts"][0]["parent"] = "leaf"; }, "parts[0].parent",
+       "parent cycle: wall -> leaf -> wall"},
+      {"unknown parent", [](Json& j) { j["parts"][1]["parent"] = "wal"; }, "parts[1].parent",
+       "did you mean \"wall\""},
+      {"two build parts", [](Json& j) { j["parts"][1]["role"] = "build"; }, "parts",
+       "exactly one part must have role \"build\", found 2"},
+      {"misspelt role", [](Json& j) { j["parts"][1]["role"] = "childe"; }, "parts[1].role",
+       "did you mean \"child\""},
+      {"duplicate part name", [](Json& j) { j["parts"][2]["name"] = "wall"; }, "parts[2].name",
+       "already the name of parts[0]"},
+      {"bad part name", [](Json& j) { j["parts"][2]["name"] = "3d zone"; }, "parts[2].name",
+       "not a valid part name"},
+      {"unknown part in a field",
+       [](Json& j) { j["channels"]["esp"]["fields"][0]["mesh"] = "lef"; },
        "channels.esp.fields[0].mesh", "no part is named \"lef\" (did you mean \"leaf\"?)"},
       {"unknown part in an expression",
        [](Json& j) { j["channels"]["esp"]["fields"][1]["expression"] = "d_stem * 2"; },
        "channels.esp.fields[1].expression", "\"d_stem\" refers to no part"},
       {"misspelt field type", [](Json& j) { j["channels"]["esp"]["fields"][0]["type"] = "regoin"; },
        "channels.esp.fields[0].type", "did you mean \"region\""},
-      {"key of another field type", [](Json& j) { j["channels"]["esp"]["fields"][0]["d_to_mm"] = 1; },
+      {"key of another field type",
+       [](Json& j) { j["channels"]["esp"]["fields"][0]["d_to_mm"] = 1; },
        "channels.esp.fields[0].d_to_mm", "unknown key"},
       {"bad resolve", [](Json& j) { j["channels"]["esp"]["resolve"] = "maximum"; },
        "channels.esp.resolve", "is not one of first | max | min | average | add | multiply"},
@@ -236,25 +240,39 @@ TEST_CASE("Invalid jobs name the JSON path at fault", "[io][job]") {
       {"version 2", [](Json& j) { j["version"] = 2; }, "version", "unsupported version 2"},
       {"marlin key on ded-esp", [](Json& j) { j["output"]["filament_diameter_mm"] = 1.75; },
        "output.filament_diameter_mm", "only for dialect \"marlin\""},
-      {"unknown dialect", [](Json& j) { j["output"]["dialect"] = "marln"; },
-       "output.dialect", "did you mean \"marlin\""},
-      {"place without point or ray", [](Json& j) { j["parts"][1]["place"] = {{"onto", "wall"}}; },
+      {"unknown dialect", [](Json& j) { j["output"]["dialect"] = "marln"; }, "output.dialect",
+       "did you mean \"marlin\""},
+      {"place without point or ray",
+       [](Json& j) {
+         j["parts"][1]["place"] = {{"onto", "wall"}};
+       },
        "parts[1].place", "exactly one of point or ray"},
       {"place onto an unknown part",
-       [](Json& j) { j["parts"][1]["place"] = {{"onto", "wal"}, {"point", {0, 0, 0}}}; },
+       [](Json& j) {
+         j["parts"][1]["place"] = {{"onto", "wal"}, {"point", {0, 0, 0}}};
+       },
        "parts[1].place.onto", "did you mean \"wall\""},
       {"negative embed depth",
        [](Json& j) {
          j["parts"][1]["place"] = {{"onto", "wall"}, {"point", {0, 0, 0}}, {"embed_depth_mm", -1}};
        },
        "parts[1].place.embed_depth_mm", "must be >= 0"},
-      {"settings on a child part", [](Json& j) { j["parts"][1]["settings"] = {{"perimeters", 1}}; },
+      {"settings on a child part",
+       [](Json& j) {
+         j["parts"][1]["settings"] = {{"perimeters", 1}};
+       },
        "parts[1].settings", "only parts with role \"settings\""},
-      {"zero slicing direction", [](Json& j) { j["process"]["slicing_direction"] = {0, 0, 0}; },
+      {"zero slicing direction",
+       [](Json& j) {
+         j["process"]["slicing_direction"] = {0, 0, 0};
+       },
        "process.slicing_direction", "zero vector"},
       {"density above 1", [](Json& j) { j["process"]["infill_density"] = 1.5; },
        "process.infill_density", "must be in [0, 1], got 1.5"},
-      {"short rotate_deg", [](Json& j) { j["parts"][1]["transform"]["rotate_deg"] = {90, 0}; },
+      {"short rotate_deg",
+       [](Json& j) {
+         j["parts"][1]["transform"]["rotate_deg"] = {90, 0};
+       },
        "parts[1].transform.rotate_deg", "expected an array of 3 numbers"},
       {"rotate and rotate_deg",
        [](Json& j) {
@@ -266,14 +284,20 @@ TEST_CASE("Invalid jobs name the JSON path at fault", "[io][job]") {
          j["parts"][0]["transform"]["rotate"] = Json::array({{{"axis", {0, 0, 0}}, {"deg", 5}}});
        },
        "parts[0].transform.rotate[0].axis", "zero vector"},
-      {"unknown top-level key", [](Json& j) { j["chanels"] = Json::object(); },
-       "chanels", "did you mean \"channels\""},
-      {"parts is not an array", [](Json& j) { j["parts"] = {{"name", "wall"}}; },
+      {"unknown top-level key", [](Json& j) { j["chanels"] = Json::object(); }, "chanels",
+       "did you mean \"channels\""},
+      {"parts is not an array",
+       [](Json& j) {
+         j["parts"] = {{"name", "wall"}};
+       },
        "parts", "expected an array of parts, got an object"},
       {"missing image file",
        [](Json& j) { j["channels"]["power_w"]["fields"][1]["file"] = "nope.png"; },
        "channels.power_w.fields[1].file", "file not found"},
-      {"bad channel name", [](Json& j) { j["channels"]["power w"] = {{"nominal", 1}}; },
+      {"bad channel name",
+       [](Json& j) {
+         j["channels"]["power w"] = {{"nominal", 1}};
+       },
        "channels.power w", "not a valid channel name"},
   };
   for (const Case& c : cases) {
@@ -297,11 +321,12 @@ TEST_CASE("Job errors name the line of the offending key", "[io][job]") {
   const std::string text = j.dump(2);
   const std::size_t at = text.find("\"scale\": 0");
   REQUIRE(at != std::string::npos);
-  const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n');
+  const auto line =
+      1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n');
   const std::size_t column = at - text.rfind('\n', at);
   const std::string message = message_of([&] { folder.parse_text(text); });
-  CHECK(message.find("(line " + std::to_string(line) + ", column " + std::to_string(column) + ")") !=
-        std::string::npos);
+  CHECK(message.find("(line " + std::to_string(line) + ", column " + std::to_string(column) +
+                     ")") != std::string::npos);
 
   // A missing key names its object's line; an array element names its own line.
   j = emboss_job();
@@ -309,28 +334,33 @@ TEST_CASE("Job errors name the line of the offending key", "[io][job]") {
   const std::string text2 = j.dump(2);
   std::size_t third = text2.find("\"name\": \"zone\"");
   third = text2.rfind('{', third);
-  const auto line2 = 1 + std::count(text2.begin(), text2.begin() + static_cast<std::ptrdiff_t>(third), '\n');
-  CHECK(message_of([&] { folder.parse_text(text2); }).find("(line " + std::to_string(line2) + ",") !=
-        std::string::npos);
+  const auto line2 =
+      1 + std::count(text2.begin(), text2.begin() + static_cast<std::ptrdiff_t>(third), '\n');
+  CHECK(message_of([&] {
+          folder.parse_text(text2);
+        }).find("(line " + std::to_string(line2) + ",") != std::string::npos);
 }
 
 TEST_CASE("Job syntax errors give line and column; hostile files fail cleanly", "[io][job]") {
   JobFolder folder;
   std::string field;
-  std::string message = message_of(
-      [&] { folder.parse_text("{\n  \"version\": 1,\n  \"name\": tru\n}\n"); }, &field);
+  std::string message =
+      message_of([&] { folder.parse_text("{\n  \"version\": 1,\n  \"name\": tru\n}\n"); }, &field);
   CHECK(field.rfind("line 3, column ", 0) == 0);
   CHECK(message.find("JSON syntax error") != std::string::npos);
 
-  message = message_of([&] { folder.parse_text("{\"version\": 1,\n \"name\": \"a\", \"name\": \"b\"}"); },
-                       &field);
+  message = message_of(
+      [&] { folder.parse_text("{\"version\": 1,\n \"name\": \"a\", \"name\": \"b\"}"); }, &field);
   CHECK(field == "name");
   CHECK(message.find("key appears twice") != std::string::npos);
   CHECK(message.find("line 2") != std::string::npos);
 
-  message = message_of([&] {
-    folder.parse_text(R"({"version": 1, "name": "a", "parts": [{"name": "w"}, {"name": "x", "name": 1}]})");
-  }, &field);
+  message = message_of(
+      [&] {
+        folder.parse_text(
+            R"({"version": 1, "name": "a", "parts": [{"name": "w"}, {"name": "x", "name": 1}]})");
+      },
+      &field);
   CHECK(field == "parts[1].name");
 
   // 200,000 nested arrays: refused before any recursive code sees them.
@@ -342,7 +372,12 @@ TEST_CASE("Job syntax errors give line and column; hostile files fail cleanly", 
   message = message_of([&] { folder.parse_text("[1, 2]"); }, &field);
   CHECK(message.find("expected a job object, got an array") != std::string::npos);
 
-  message = message_of([&] { folder.parse_text(R"({"version": 1, "name": "x", "parts": [], "process": {"layer_height_mm": 1e999}})"); }, &field);
+  message = message_of(
+      [&] {
+        folder.parse_text(
+            R"({"version": 1, "name": "x", "parts": [], "process": {"layer_height_mm": 1e999}})");
+      },
+      &field);
   CHECK(message.find("number overflow") != std::string::npos);
 
   io::JobParseOptions small;
@@ -365,7 +400,7 @@ TEST_CASE("Part transforms: scale, then rotations in order, then translation", "
   j["parts"][1]["transform"] = {{"rotate_deg", {90, 90, 0}}};  // X first, then Y
   const io::Job job = folder.parse(j);
   const Affine3 m = job.parts[1].transform.matrix();
-  CHECK(near(m.apply({0, 1, 0}), {1, 0, 0}));  // (0,1,0) -X90-> (0,0,1) -Y90-> (1,0,0)
+  CHECK(near(m.apply({0, 1, 0}), {1, 0, 0}));   // (0,1,0) -X90-> (0,0,1) -Y90-> (1,0,0)
   CHECK(near(m.apply({1, 0, 0}), {0, 0, -1}));  // X90 keeps it, Y90 takes +x to -z
 }
 
@@ -376,16 +411,18 @@ TEST_CASE("A child part moves with its parent", "[io][job]") {
   j["parts"][0]["transform"] = {{"translate", {100, 0, 0}}, {"rotate_deg", {0, 0, 90}}};
   j["parts"][1]["transform"] = {{"translate", {10, 0, 5}}};
   // A grandchild chained through the leaf, declared before its parent to test order-independence.
-  j["parts"].insert(j["parts"].begin(),
-                    Json{{"name", "vein"}, {"role", "child"}, {"mesh", "meshes/oak_leaf.stl"},
-                         {"parent", "leaf"}, {"transform", {{"translate", {0, 1, 0}}}}});
+  j["parts"].insert(j["parts"].begin(), Json{{"name", "vein"},
+                                             {"role", "child"},
+                                             {"mesh", "meshes/oak_leaf.stl"},
+                                             {"parent", "leaf"},
+                                             {"transform", {{"translate", {0, 1, 0}}}}});
   const io::Job job = folder.parse(j);
   const std::vector<Affine3> world = io::placed_transforms(job);
   REQUIRE(world.size() == 4);
-  CHECK(near(world[1].apply({0, 0, 0}), {100, 0, 0}));           // wall
-  CHECK(near(world[2].apply({0, 0, 0}), {100, 10, 5}));          // leaf: rotated with the wall
-  CHECK(near(world[0].apply({0, 0, 0}), {99, 10, 5}));           // vein: local +y → world −x
-  CHECK(near(world[3].apply({1, 2, 3}), {1, 2, 3}));             // zone: no parent, identity
+  CHECK(near(world[1].apply({0, 0, 0}), {100, 0, 0}));   // wall
+  CHECK(near(world[2].apply({0, 0, 0}), {100, 10, 5}));  // leaf: rotated with the wall
+  CHECK(near(world[0].apply({0, 0, 0}), {99, 10, 5}));   // vein: local +y → world −x
+  CHECK(near(world[3].apply({1, 2, 3}), {1, 2, 3}));     // zone: no parent, identity
 
   j["parts"][1]["transform"]["translate"] = {250, 0, 0};
   const std::vector<Affine3> moved = io::placed_transforms(folder.parse(j));
@@ -433,7 +470,8 @@ TEST_CASE("fields.band_voxels sets both bands unless one is given", "[io][job]")
   CHECK(field == "fields.band_voxels");
 }
 
-TEST_CASE("Random edits of a valid job give a Job or an InputError, never anything else", "[io][job]") {
+TEST_CASE("Random edits of a valid job give a Job or an InputError, never anything else",
+          "[io][job]") {
   JobFolder folder;
   const Json base = emboss_job();
   std::vector<Json::json_pointer> pointers;
@@ -447,9 +485,20 @@ TEST_CASE("Random edits of a valid job give a Job or an InputError, never anythi
       };
   collect(base, Json::json_pointer());
   REQUIRE(pointers.size() > 100);
-  const std::vector<Json> replacements = {nullptr, true, "x", "leaf", -1, 0, 0.5, 1e308, -1e308,
-                                          Json::array(), Json::object(), Json::array({1, 2, 3}),
-                                          Json{{"a", 1}}, "meshes/wall.stl"};
+  const std::vector<Json> replacements = {nullptr,
+                                          true,
+                                          "x",
+                                          "leaf",
+                                          -1,
+                                          0,
+                                          0.5,
+                                          1e308,
+                                          -1e308,
+                                          Json::array(),
+                                          Json::object(),
+                                          Json::array({1, 2, 3}),
+                                          Json{{"a", 1}},
+                                          "meshes/wall.stl"};
   std::mt19937 rng(20261212u);
   int parsed = 0, rejected = 0;
   for (int round = 0; round < 1500; ++round) {
@@ -460,8 +509,10 @@ TEST_CASE("Random edits of a valid job give a Job or an InputError, never anythi
       if (!j.contains(ptr)) continue;
       if (rng() % 4 == 0) {
         Json& parent = j[ptr.parent_pointer()];
-        if (parent.is_object()) parent.erase(ptr.back());
-        else if (parent.is_array()) parent.erase(static_cast<std::size_t>(std::stoul(ptr.back())));
+        if (parent.is_object())
+          parent.erase(ptr.back());
+        else if (parent.is_array())
+          parent.erase(static_cast<std::size_t>(std::stoul(ptr.back())));
       } else {
         j[ptr] = replacements[rng() % replacements.size()];
       }

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -48,7 +47,8 @@ TEST_CASE("PNG bytes are deterministic and carry no time chunk", "[io][png]") {
   CHECK(io::read_file(dir / "a.png") == io::read_file(dir / "b.png"));
   CHECK(io::read_file(dir / "a.png") == a);
   // Only the two files: the temporaries were renamed away.
-  CHECK(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()) == 2);
+  CHECK(std::distance(std::filesystem::directory_iterator(dir),
+                      std::filesystem::directory_iterator()) == 2);
   CHECK(io::read_png(dir / "a.png").pixels == img.pixels);
   std::filesystem::remove_all(dir);
 }
@@ -68,5 +68,6 @@ TEST_CASE("PNG rejects bad images and corrupt files", "[io][png]") {
   flipped[flipped.size() / 2] = static_cast<char>(flipped[flipped.size() / 2] ^ 0x5a);
   CHECK_THROWS_AS(io::decode_png(flipped), InputError);  // CRC mismatch
   CHECK_THROWS_AS(io::read_png("/nonexistent/folder/x.png"), InputError);
-  CHECK_THROWS_AS(io::write_png("/nonexistent/folder/x.png", random_image(2, 2, 3, 1u)), InputError);
+  CHECK_THROWS_AS(io::write_png("/nonexistent/folder/x.png", random_image(2, 2, 3, 1u)),
+                  InputError);
 }

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <vector>
 
@@ -103,7 +102,7 @@ TEST_CASE("View maps millimetres onto pixels with y up", "[io][raster]") {
 TEST_CASE("Bitmap font draws known glyph pixels", "[io][raster]") {
   io::Canvas c(80, 20, kWhite);
   c.draw_text(0, 0, "0", kBlack);
-  CHECK(c.pixel(0, 0) == kWhite);   // "0" top row is .###.
+  CHECK(c.pixel(0, 0) == kWhite);  // "0" top row is .###.
   CHECK(c.pixel(1, 0) == kBlack);
   CHECK(c.pixel(4, 0) == kWhite);
   CHECK(c.pixel(0, 1) == kBlack);
@@ -121,7 +120,8 @@ TEST_CASE("Bitmap font draws known glyph pixels", "[io][raster]") {
   CHECK(scaled.pixel(0, 5) == kWhite);
 }
 
-TEST_CASE("Colour maps: viridis endpoints and monotonic lightness, symmetric diverging", "[io][colormap]") {
+TEST_CASE("Colour maps: viridis endpoints and monotonic lightness, symmetric diverging",
+          "[io][colormap]") {
   CHECK(io::viridis(0.0) == Rgb{68, 1, 84});
   CHECK(io::viridis(1.0) == Rgb{253, 231, 37});
   CHECK(io::viridis(-3.0) == io::viridis(0.0));
@@ -138,7 +138,8 @@ TEST_CASE("Colour maps: viridis endpoints and monotonic lightness, symmetric div
   CHECK(io::diverging(0.5) == Rgb{221, 221, 221});
   for (int i = 0; i < 32; ++i) {
     const double t = i / 64.0;
-    CHECK(luminance(io::diverging(t)) < luminance(io::diverging(t + 1 / 64.0)));  // rising to the middle
+    CHECK(luminance(io::diverging(t)) <
+          luminance(io::diverging(t + 1 / 64.0)));  // rising to the middle
     CHECK(luminance(io::diverging(t)) == Approx(luminance(io::diverging(1 - t))).epsilon(0.15));
   }
 
