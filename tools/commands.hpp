@@ -16,6 +16,8 @@ struct Context {
 /// `vgrade info MESH [--json]` (cmd_info.cpp).
 void add_info_command(CLI::App& app, Context& ctx);
 void add_run_command(CLI::App& app, Context& ctx);
+void add_fields_command(CLI::App& app, Context& ctx);
+void add_validate_command(CLI::App& app, Context& ctx);
 /// `vgrade slice MESH --layer-height H ...` (cmd_slice.cpp).
 void add_slice_command(CLI::App& app, Context& ctx);
 

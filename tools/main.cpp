@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   vgrade::cli::Context ctx;
   vgrade::cli::add_info_command(app, ctx);
   vgrade::cli::add_run_command(app, ctx);
+  vgrade::cli::add_fields_command(app, ctx);
+  vgrade::cli::add_validate_command(app, ctx);
   vgrade::cli::add_slice_command(app, ctx);
 
   try {

@@ -1,0 +1,75 @@
+// vgrade fields slice: sample a job's fields on a plane → EXR (+ PNG preview, + .vdb grids).
+#include <cstdio>
+#include <memory>
+
+#include "core/parallel.hpp"
+#include "io/field_slice.hpp"
+#include "io/job_file.hpp"
+#include "tools/commands.hpp"
+
+namespace vgrade::cli {
+
+namespace {
+
+struct FieldsSliceArgs {
+  std::string job;
+  std::string plane;
+  double resolution_mm = 0.0;
+  std::string exr;
+  std::string png;
+  std::string vdb;
+  int threads = 0;
+  bool progress = false;
+};
+
+void run(const FieldsSliceArgs& a, Context& ctx) {
+  ThreadLimit limit(a.threads);
+  const io::Job job = io::load_job(a.job);
+  io::FieldSliceOptions options;
+  options.plane = io::parse_slice_plane(a.plane);
+  options.resolution_mm = a.resolution_mm;
+  options.progress = terminal_progress(a.progress);
+  const io::FieldSlice slice = io::slice_fields(job, options);
+  // Everything is computed; now write (each file atomically).
+  io::write_field_slice_exr(slice, a.exr, a.plane);
+  std::printf("wrote %s: %d x %d pixels of %.3f mm, channels:", a.exr.c_str(), slice.width,
+              slice.height, slice.pixel_mm);
+  for (const auto& n : slice.names) std::printf(" %s", n.c_str());
+  std::printf("\n");
+  if (!a.png.empty()) {
+    io::write_field_slice_png(slice, a.png);
+    std::printf("wrote %s\n", a.png.c_str());
+  }
+  if (!a.vdb.empty()) {
+    io::write_job_grids_vdb(job, a.vdb, options.progress);
+    std::printf("wrote %s\n", a.vdb.c_str());
+  }
+  ctx.exit_code = 0;
+}
+
+}  // namespace
+
+void add_fields_command(CLI::App& app, Context& ctx) {
+  CLI::App* fields = app.add_subcommand("fields", "Inspect a job's fields.");
+  fields->require_subcommand(1);
+  auto a = std::make_shared<FieldsSliceArgs>();
+  CLI::App* cmd = fields->add_subcommand(
+      "slice",
+      "Sample every parameter channel and every part's signed distance on an axis-aligned\n"
+      "plane through the build part and write a float EXR, one named channel each\n"
+      "(`<channel>`, `sdf.<part>`), with the plane's origin, axes and pixel size in the header.");
+  cmd->add_option("job", a->job, "Job file (JSON)")->required();
+  cmd->add_option("--plane", a->plane, "Plane: z=VALUE, x=VALUE or y=VALUE (mm, job frame)")
+      ->required();
+  cmd->add_option("--resolution", a->resolution_mm,
+                  "Pixel size, mm (default: the job's voxel size)");
+  cmd->add_option("-o,--output", a->exr, "EXR file to write")->required();
+  cmd->add_option("--png", a->png, "Also write a PNG preview (colour maps with legends)");
+  cmd->add_option("--vdb", a->vdb,
+                  "Also write every part's distance grid (sdf.<part>) to this .vdb file");
+  cmd->add_option("--threads", a->threads, "Worker threads (0 = all cores)");
+  cmd->add_flag("--progress", a->progress, "Show progress even when stderr is not a terminal");
+  cmd->callback([a, &ctx] { run(*a, ctx); });
+}
+
+}  // namespace vgrade::cli
