@@ -12,6 +12,7 @@
 #include <string>
 
 #include "engine/toolpath.hpp"
+#include "io/gcode_reader.hpp"
 #include "io/gcode_writer.hpp"
 
 using namespace vgrade;
@@ -136,10 +137,24 @@ void BM_naive_iostream_ded_esp(benchmark::State& state) {
       benchmark::Counter(moves, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+/// Re-parsing the ded-esp program (what tests and reports do).
+void BM_parse_gcode_ded_esp(benchmark::State& state) {
+  const std::string text = io::gcode_to_string(synthetic_job(), io::GcodeOptions{});
+  std::size_t moves = 0;
+  for (auto _ : state) {
+    const io::GcodeProgram program = io::parse_gcode(text);
+    moves = io::deposition_move_count(program);
+    benchmark::DoNotOptimize(moves);
+  }
+  state.counters["moves_per_s"] =
+      benchmark::Counter(static_cast<double>(moves), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 BENCHMARK(BM_write_gcode_ded_esp)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_write_gcode_laser_power)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_write_gcode_marlin)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_naive_iostream_ded_esp)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_parse_gcode_ded_esp)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 /// Prints the speed-up of the ded-esp writer over the iostream baseline after the table.
 class RatioReporter : public benchmark::ConsoleReporter {
