@@ -1,0 +1,33 @@
+# libFuzzer targets (clang only): configure with -DVGRADE_BUILD_FUZZERS=ON and a clang
+# compiler; scripts/fuzz.sh does that in build/fuzz. The readers under test are compiled into
+# each target so they carry coverage instrumentation; fuzz.sh adds -fsanitize=fuzzer-no-link
+# for the libraries (vgrade::fields for the expression target).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "VGRADE_BUILD_FUZZERS needs clang (libFuzzer); got ${CMAKE_CXX_COMPILER_ID}")
+endif()
+
+function(vgrade_fuzzer name)
+  cmake_parse_arguments(F "" "" "SOURCES;LIBS;DEFS" ${ARGN})
+  add_executable(${name} ${F_SOURCES})
+  target_link_libraries(${name} PRIVATE vgrade::core ${F_LIBS})
+  target_compile_definitions(${name} PRIVATE ${F_DEFS})
+  target_compile_features(${name} PRIVATE cxx_std_20)
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined
+                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+endfunction()
+
+set(VGRADE_FUZZ_MESH_SOURCES fuzz_mesh.cpp ${PROJECT_SOURCE_DIR}/io/mesh_reader.cpp
+    ${PROJECT_SOURCE_DIR}/io/atomic_file.cpp)
+foreach(ext stl obj ply off)
+  vgrade_fuzzer(fuzz_mesh_${ext} SOURCES ${VGRADE_FUZZ_MESH_SOURCES} LIBS OpenMeshCore
+                DEFS VGRADE_FUZZ_MESH_EXT=".${ext}")
+endforeach()
+
+vgrade_fuzzer(fuzz_job
+              SOURCES fuzz_job.cpp ${PROJECT_SOURCE_DIR}/io/job_file.cpp
+                      ${PROJECT_SOURCE_DIR}/io/atomic_file.cpp
+                      ${PROJECT_SOURCE_DIR}/io/gcode_dialect.cpp
+              LIBS nlohmann_json::nlohmann_json)
+
+vgrade_fuzzer(fuzz_expression SOURCES fuzz_expression.cpp LIBS vgrade::fields)
