@@ -102,7 +102,8 @@ class PathGrader {
       sample_channel(c, geometry, w);
       refine_channel(c, geometry, w);
       fit_pieces(c, total, w);
-      apply_lead(options_.channels[c].lead_mm, total, w);
+      apply_lead(options_.channels[c], in, path, geometry, w);
+      apply_ramp(c, w);
       merge_short(c, w);
       record_stats(c, w);
     }
@@ -222,21 +223,78 @@ class PathGrader {
     stats_.channels[c].max_deviation = max_dev;
   }
 
-  static void apply_lead(double lead_mm, double total, ChannelWork& w) {
-    if (lead_mm <= 0.0 || w.pieces.size() < 2) return;
+  /// Moves every change earlier by lead_mm + latency_s × (speed where the change happens).
+  static void apply_lead(const GradedChannel& ch, const LayerToolpaths& in, const Path& path,
+                         const PathGeometry& geometry, ChannelWork& w) {
+    if ((ch.lead_mm <= 0.0 && ch.latency_s <= 0.0) || w.pieces.size() < 2) return;
+    const double total = geometry.total_length();
+    const auto cum = geometry.cumulative();
+    auto speed_at = [&](double s) {
+      const auto it = std::upper_bound(cum.begin(), cum.end(), s);
+      std::size_t k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - cum.begin() - 1));
+      k = std::min<std::size_t>(k, path.count >= 2 ? path.count - 2 : 0);
+      return static_cast<double>(in.speed_mm_s[path.first + k]);
+    };
     for (std::size_t i = 0; i + 1 < w.pieces.size(); ++i) {
-      const double b = std::clamp(w.pieces[i].s1 - lead_mm, 0.0, total);
+      const double s = w.pieces[i].s1;
+      const double lead = ch.lead_mm + ch.latency_s * speed_at(s);
+      const double b = std::clamp(s - lead, 0.0, total);
       w.pieces[i].s1 = b;
       w.pieces[i + 1].s0 = b;
     }
     std::vector<Piece> kept;
     kept.reserve(w.pieces.size());
-    for (const Piece& p : w.pieces)
-      if (p.s1 > p.s0 || (&p == &w.pieces.back() && kept.empty())) kept.push_back(p);
+    for (std::size_t i = 0; i < w.pieces.size(); ++i) {
+      const Piece& p = w.pieces[i];
+      // A later change can overtake an earlier one (a piece shorter than the lead): drop it.
+      if (!kept.empty() && p.s1 <= kept.back().s1 && i + 1 < w.pieces.size()) continue;
+      if (p.s1 > p.s0 || i + 1 == w.pieces.size()) kept.push_back(p);
+    }
     if (kept.empty()) kept.push_back(w.pieces.back());
     kept.front().s0 = 0.0;
     for (std::size_t i = 1; i < kept.size(); ++i) kept[i].s0 = kept[i - 1].s1;
+    kept.back().s1 = total;
     w.pieces.swap(kept);
+  }
+
+  /// Replaces each located jump by a staircase over ramp_mm (at most half of either
+  /// neighbouring piece), with steps no larger than twice the tolerance.
+  void apply_ramp(std::size_t c, ChannelWork& w) {
+    const GradedChannel& ch = options_.channels[c];
+    if (ch.ramp_mm <= 0.0 || w.pieces.size() < 2) return;
+    const std::vector<Piece>& in = w.pieces;
+    std::vector<Piece> out;
+    out.reserve(in.size() * 4);
+    double next_start = in.front().s0;
+    for (std::size_t i = 0; i < in.size(); ++i) {
+      Piece p = in[i];
+      p.s0 = next_start;
+      const bool last = i + 1 == in.size();
+      const double half =
+          last ? 0.0
+               : std::min({0.5 * ch.ramp_mm, 0.5 * (p.s1 - p.s0), 0.5 * (in[i + 1].s1 - p.s1)});
+      const double delta = last ? 0.0 : in[i + 1].value - p.value;
+      const int steps =
+          static_cast<int>(std::max(1.0, std::ceil(std::fabs(delta) / (2.0 * ch.tolerance))));
+      if (last || !p.jump_end || half <= 0.0 || steps < 2) {
+        out.push_back(p);
+        next_start = p.s1;
+        continue;
+      }
+      const double b = p.s1;
+      p.s1 = b - half;
+      out.push_back(p);
+      const double step_len = 2.0 * half / (steps - 1);
+      for (int k = 1; k < steps; ++k) {
+        Piece r;
+        r.s0 = b - half + (k - 1) * step_len;
+        r.s1 = b - half + k * step_len;
+        r.value = p.value + delta * k / steps;
+        out.push_back(r);
+      }
+      next_start = b + half;
+    }
+    w.pieces.swap(out);
   }
 
   void merge_short(std::size_t c, ChannelWork& w) {

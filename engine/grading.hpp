@@ -46,6 +46,9 @@ struct GradedChannel {
   std::size_t schema_index = 0;  ///< index into Toolpaths::channels
   double tolerance = 0.01;       ///< max |piece value − sampled field value|
   double lead_mm = 0.0;          ///< move each change this far earlier along the path
+  double latency_s = 0.0;        ///< and further by latency × the segment's speed
+  double ramp_mm = 0.0;          ///< a located jump becomes a ramp over this length, centred
+                                 ///< on the (led) boundary, in steps of at most 2·tolerance
 };
 
 struct GradeOptions {

@@ -540,7 +540,7 @@ ProcessSettings parse_process(const Context& ctx, const Json& j) {
       ctx, j, "process",
       {"layer_height_mm", "first_layer_height_mm", "bead_width_mm", "perimeters", "infill_density",
        "infill_angle_deg", "infill_pattern", "top_solid_layers", "bottom_solid_layers", "speeds",
-       "slicing_direction", "min_segment_mm", "lead_mm"});
+       "slicing_direction", "min_segment_mm", "lead_mm", "latency_s", "setpoint_ramp_mm"});
   ProcessSettings p;
   p.layer_height_mm = r.number("layer_height_mm", p.layer_height_mm, Range::positive(100));
   p.first_layer_height_mm = r.optional_number("first_layer_height_mm", Range::positive(100));
@@ -569,6 +569,8 @@ ProcessSettings parse_process(const Context& ctx, const Json& j) {
   p.slicing_direction = normalized(r.vec3("slicing_direction", p.slicing_direction, true));
   p.min_segment_mm = r.number("min_segment_mm", p.min_segment_mm, Range::positive(1000));
   p.lead_mm = r.number("lead_mm", p.lead_mm, Range::non_negative(1000));
+  p.latency_s = r.number("latency_s", p.latency_s, Range::non_negative(100));
+  p.setpoint_ramp_mm = r.number("setpoint_ramp_mm", p.setpoint_ramp_mm, Range::non_negative(1000));
   return p;
 }
 

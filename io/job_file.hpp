@@ -107,6 +107,8 @@ struct ProcessSettings {
   Vec3 slicing_direction{0, 0, 1};  ///< job frame, unit vector
   double min_segment_mm = 0.2;      ///< shortest graded sub-segment, (0, 1000]
   double lead_mm = 0.0;             ///< set-point changes issued this early, ≥ 0
+  double latency_s = 0.0;           ///< controller latency: changes also lead latency × speed
+  double setpoint_ramp_mm = 0.0;    ///< steps become staircase ramps over this length, ≥ 0
 };
 
 /// Where and how G-code is written.

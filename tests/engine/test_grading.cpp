@@ -165,3 +165,44 @@ TEST_CASE("grading is identical serially and in parallel", "[engine][grading]") 
     CHECK(one.layers[i].channel_values == many.layers[i].channel_values);
   }
 }
+
+TEST_CASE("latency leads by latency times speed", "[engine][grading]") {
+  const Toolpaths tp = line_paths(1, 1);  // line speed 10 mm/s
+  GradeOptions opt;
+  GradedChannel ch{0, 0.01, 0.5};
+  ch.latency_s = 0.25;  // + 2.5 mm at 10 mm/s
+  opt.channels = {ch};
+  const Toolpaths graded = grade_toolpaths(tp, opt, factory());
+  const LayerToolpaths& l = graded.layers[0];
+  const Path& line = l.paths[0];
+  REQUIRE(line.count == 5);
+  CHECK(l.points[line.first + 2].x == Approx(37.0).margin(2e-3));
+  CHECK(l.points[line.first + 3].x == Approx(57.0).margin(2e-3));
+}
+
+TEST_CASE("a set-point ramp turns a step into a staircase within tolerance steps",
+          "[engine][grading]") {
+  const Toolpaths tp = line_paths(1, 1);
+  GradeOptions opt;
+  GradedChannel ch{0, 0.05, 0.0};
+  ch.ramp_mm = 4.0;
+  opt.channels = {ch};
+  const Toolpaths graded = grade_toolpaths(tp, opt, factory());
+  const LayerToolpaths& l = graded.layers[0];
+  const Path& line = l.paths[0];
+  // 1.0 → 1.5 in steps of at most 0.1: 5 steps, 4 intermediate pieces per boundary.
+  std::vector<float> values;
+  for (std::uint32_t k = 0; k + 1 < line.count; ++k) values.push_back(l.channel(line.first + k, 0));
+  for (std::size_t i = 1; i < values.size(); ++i)
+    CHECK(std::fabs(values[i] - values[i - 1]) <= 0.1f + 1e-6f);
+  // The ramp starts 2 mm before the boundary at x = 40 and ends 2 mm after it.
+  bool found_start = false, found_end = false;
+  for (std::uint32_t k = 0; k < line.count; ++k) {
+    const double x = l.points[line.first + k].x;
+    found_start |= std::fabs(x - 38.0) < 2e-3;
+    found_end |= std::fabs(x - 42.0) < 2e-3;
+  }
+  CHECK(found_start);
+  CHECK(found_end);
+  CHECK(graded.deposition_length_mm() == Approx(tp.deposition_length_mm()).epsilon(1e-12));
+}
