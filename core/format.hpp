@@ -5,16 +5,20 @@
 #include <charconv>
 #include <cmath>
 #include <string>
+#include <system_error>
 
 namespace vgrade {
 
 /// Appends `value` with exactly `decimals` digits after the point. Negative zero prints as 0.
 inline void append_fixed(std::string& out, double value, int decimals) {
-  char buf[64];
+  char buf[512];  // fixed notation of a double up to 1.8e308 needs 309 digits before the point
   const double scale = std::pow(10.0, decimals);
-  double rounded = std::nearbyint(value * scale) / scale;
+  const double scaled = value * scale;
+  double rounded = std::isfinite(scaled) ? std::nearbyint(scaled) / scale : value;
   if (rounded == 0.0) rounded = 0.0;  // drop the sign of -0.0
   auto res = std::to_chars(buf, buf + sizeof buf, rounded, std::chars_format::fixed, decimals);
+  // Too long even for buf (absurd `decimals`): shortest round-trip form, never garbage.
+  if (res.ec != std::errc{}) res = std::to_chars(buf, buf + sizeof buf, rounded);
   out.append(buf, res.ptr);
 }
 

@@ -1,7 +1,7 @@
 # libFuzzer targets (clang only): configure with -DVGRADE_BUILD_FUZZERS=ON and a clang
-# compiler; scripts/fuzz.sh does that in build/fuzz. The readers under test are compiled into
-# each target so they carry coverage instrumentation; fuzz.sh adds -fsanitize=fuzzer-no-link
-# for the libraries (vgrade::fields for the expression target).
+# compiler; scripts/fuzz.sh does that in build/fuzz. The mesh and job readers are compiled
+# here with coverage instrumentation; fuzz.sh also passes -fsanitize=fuzzer-no-link in
+# CMAKE_CXX_FLAGS so the libraries (vgrade::fields for the expression target) carry it too.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "VGRADE_BUILD_FUZZERS needs clang (libFuzzer); got ${CMAKE_CXX_COMPILER_ID}")
 endif()
@@ -17,11 +17,16 @@ function(vgrade_fuzzer name)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
 endfunction()
 
-set(VGRADE_FUZZ_MESH_SOURCES fuzz_mesh.cpp ${PROJECT_SOURCE_DIR}/io/mesh_reader.cpp
-    ${PROJECT_SOURCE_DIR}/io/atomic_file.cpp)
+# The mesh reader is compiled once for the four mesh targets.
+add_library(vgrade_fuzz_mesh_reader OBJECT ${PROJECT_SOURCE_DIR}/io/mesh_reader.cpp
+            ${PROJECT_SOURCE_DIR}/io/atomic_file.cpp)
+target_link_libraries(vgrade_fuzz_mesh_reader PRIVATE vgrade::core OpenMeshCore)
+target_compile_features(vgrade_fuzz_mesh_reader PRIVATE cxx_std_20)
+target_compile_options(vgrade_fuzz_mesh_reader PRIVATE -fsanitize=fuzzer-no-link,address,undefined
+                       -fno-omit-frame-pointer -g)
 foreach(ext stl obj ply off)
-  vgrade_fuzzer(fuzz_mesh_${ext} SOURCES ${VGRADE_FUZZ_MESH_SOURCES} LIBS OpenMeshCore
-                DEFS VGRADE_FUZZ_MESH_EXT=".${ext}")
+  vgrade_fuzzer(fuzz_mesh_${ext} SOURCES fuzz_mesh.cpp $<TARGET_OBJECTS:vgrade_fuzz_mesh_reader>
+                LIBS OpenMeshCore DEFS VGRADE_FUZZ_MESH_EXT=".${ext}")
 endforeach()
 
 vgrade_fuzzer(fuzz_job
