@@ -3,9 +3,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <future>
 #include <map>
+#include <mutex>
 #include <set>
 #include <sstream>
+#include <type_traits>
+#include <variant>
+
+#include <tbb/task_arena.h>
 
 #include "core/error.hpp"
 #include "engine/grading.hpp"
@@ -185,17 +192,198 @@ std::pair<Vec3, Vec3> emboss_axes(const TriangleMesh& child, const BBox3& build_
 
 }  // namespace
 
-std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings) {
+/// A mesh as read from its file, with the reader's and the analysis' warnings.
+struct LoadedMesh {
+  TriangleMesh mesh;
+  std::vector<std::string> warnings;
+};
+
+struct JobCache::Impl {
+  mutable std::mutex mutex;
+  std::map<std::string, std::shared_future<std::shared_ptr<const LoadedMesh>>> meshes;
+  std::map<std::string, std::shared_future<std::shared_ptr<const fields::FieldSet>>> field_sets;
+  Stats stats;
+};
+
+JobCache::JobCache() : impl_(std::make_unique<Impl>()) {}
+JobCache::~JobCache() = default;
+
+JobCache::Stats JobCache::stats() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->stats;
+}
+
+namespace {
+
+/// The entry `key` of `map`, built by `build()` on first use. The first caller builds it
+/// outside the lock (isolated, so the building thread does not pick up another job's task that
+/// could wait for this very entry); later callers wait for the same result or exception.
+template <typename T, typename Build>
+std::shared_ptr<const T> cached(
+    std::mutex& mutex, std::map<std::string, std::shared_future<std::shared_ptr<const T>>>& map,
+    const std::string& key, std::size_t& hits, std::size_t& builds, Build&& build) {
+  std::promise<std::shared_ptr<const T>> promise;
+  std::shared_future<std::shared_ptr<const T>> future;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = map.find(key);
+    if (it != map.end()) {
+      ++hits;
+      future = it->second;
+    } else {
+      ++builds;
+      map.emplace(key, promise.get_future().share());
+      future = {};
+    }
+  }
+  if (future.valid()) return future.get();
+  try {
+    std::shared_ptr<const T> value;
+    tbb::this_task_arena::isolate([&] { value = build(); });
+    promise.set_value(value);
+    return value;
+  } catch (...) {
+    promise.set_exception(std::current_exception());
+    throw;
+  }
+}
+
+void key_bytes(std::string& k, const void* p, std::size_t n) {
+  k.append(static_cast<const char*>(p), n);
+}
+void key_num(std::string& k, double v) { key_bytes(k, &v, sizeof v); }
+void key_str(std::string& k, const std::string& s) {
+  const std::uint64_t n = s.size();
+  key_bytes(k, &n, sizeof n);
+  k += s;
+}
+void key_vec(std::string& k, const Vec3& v) {
+  key_num(k, v.x);
+  key_num(k, v.y);
+  key_num(k, v.z);
+}
+
+/// 64-bit FNV-1a.
+std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ull) {
+  const auto* b = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  return h;
+}
+
+/// Everything build_field_set depends on, as bytes.
+std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
+                          const std::string& build_name) {
+  std::string k;
+  key_str(k, build_name);
+  key_num(k, job.sdf.voxel_mm);
+  key_num(k, job.sdf.exterior_band_voxels);
+  key_num(k, job.sdf.interior_band_voxels);
+  k += job.sdf.fill_interior ? '1' : '0';
+  for (const fields::ChannelSpec& c : job.channels) {
+    key_str(k, c.name);
+    key_str(k, c.unit);
+    key_num(k, c.nominal);
+    k += static_cast<char>(c.resolve);
+    key_num(k, c.tolerance);
+    for (const fields::FieldSpec& f : c.fields) {
+      key_str(k, f.name);
+      k += static_cast<char>(f.kind.index());
+      std::visit(
+          [&k](const auto& spec) {
+            using T = std::decay_t<decltype(spec)>;
+            if constexpr (std::is_same_v<T, fields::RegionField>) {
+              key_str(k, spec.mesh);
+              key_num(k, spec.value);
+              key_num(k, spec.blend_mm);
+              k += static_cast<char>(spec.continuity);
+            } else if constexpr (std::is_same_v<T, fields::RampField>) {
+              key_str(k, spec.mesh);
+              key_num(k, spec.d_from_mm);
+              key_num(k, spec.d_to_mm);
+              key_num(k, spec.value_from);
+              key_num(k, spec.value_to);
+              k += spec.clamp ? '1' : '0';
+              k += static_cast<char>(spec.continuity);
+            } else if constexpr (std::is_same_v<T, fields::ExpressionField>) {
+              key_str(k, spec.expression);
+              for (const auto& [name, value] : spec.constants) {
+                key_str(k, name);
+                key_num(k, value);
+              }
+            } else if constexpr (std::is_same_v<T, fields::VolumeField>) {
+              key_str(k, spec.file.string());
+              key_str(k, spec.grid);
+              key_bytes(k, &spec.transform, sizeof spec.transform);
+            } else {
+              key_str(k, spec.file.string());
+              key_vec(k, spec.origin);
+              key_vec(k, spec.u_axis);
+              key_vec(k, spec.v_axis);
+              key_vec(k, spec.direction);
+              key_num(k, spec.width_mm);
+              key_num(k, spec.height_mm);
+              key_num(k, spec.depth_mm);
+              key_num(k, spec.value_black);
+              key_num(k, spec.value_white);
+            }
+          },
+          f.kind);
+    }
+    k += '|';
+  }
+  // The placed meshes, by content: two 64-bit hashes with different seeds per part.
+  for (const PlacedPart& p : parts) {
+    key_str(k, p.name);
+    const std::size_t nv = p.mesh.vertices.size() * sizeof(Vec3);
+    const std::size_t nf = p.mesh.faces.size() * sizeof(p.mesh.faces[0]);
+    for (std::uint64_t seed : {1469598103934665603ull, 0x9e3779b97f4a7c15ull}) {
+      std::uint64_t h = fnv1a(p.mesh.vertices.data(), nv, seed);
+      h = fnv1a(p.mesh.faces.data(), nf, h);
+      key_bytes(k, &h, sizeof h);
+    }
+    const std::uint64_t counts[2] = {p.mesh.vertices.size(), p.mesh.faces.size()};
+    key_bytes(k, counts, sizeof counts);
+  }
+  return k;
+}
+
+LoadedMesh read_and_check_mesh(const std::filesystem::path& path) {
+  LoadedMesh m;
+  MeshReadReport rr;
+  m.mesh = read_mesh(path, &rr);
+  for (const std::string& w : rr.warnings) m.warnings.push_back(path.string() + ": " + w);
+  for (const std::string& w : describe_problems(analyze_mesh(m.mesh)))
+    m.warnings.push_back(path.string() + ": " + w);
+  return m;
+}
+
+std::string mesh_key(const std::filesystem::path& path) {
+  std::error_code ec;
+  std::filesystem::path p = std::filesystem::weakly_canonical(path, ec);
+  return (ec ? path.lexically_normal() : p).string();
+}
+
+}  // namespace
+
+std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings,
+                                             JobCache* cache) {
   std::vector<TriangleMesh> meshes(job.parts.size());
   for (std::size_t i = 0; i < job.parts.size(); ++i) {
-    MeshReadReport rr;
-    meshes[i] = read_mesh(job.parts[i].mesh, &rr);
-    if (warnings) {
-      for (const std::string& w : rr.warnings)
-        warnings->push_back(job.parts[i].mesh.string() + ": " + w);
-      for (const std::string& w : describe_problems(analyze_mesh(meshes[i])))
-        warnings->push_back(job.parts[i].mesh.string() + ": " + w);
+    std::vector<std::string> mesh_warnings;
+    if (cache) {
+      JobCache::Impl& c = cache->impl();
+      const auto loaded = cached<LoadedMesh>(
+          c.mutex, c.meshes, mesh_key(job.parts[i].mesh), c.stats.mesh_hits, c.stats.mesh_loads,
+          [&] { return std::make_shared<const LoadedMesh>(read_and_check_mesh(job.parts[i].mesh)); });
+      meshes[i] = loaded->mesh;
+      mesh_warnings = loaded->warnings;
+    } else {
+      LoadedMesh m = read_and_check_mesh(job.parts[i].mesh);
+      meshes[i] = std::move(m.mesh);
+      mesh_warnings = std::move(m.warnings);
     }
+    if (warnings)
+      for (const std::string& w : mesh_warnings) warnings->push_back(w);
   }
   Placer placer(job, std::move(meshes), warnings);
   std::vector<PlacedPart> parts = placer.run();
@@ -214,11 +402,11 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
   return parts;
 }
 
-JobResult compute_job(const Job& job, const ProgressFn& progress) {
+JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cache) {
   JobResult result;
   RunSummary& summary = result.summary;
   auto t0 = Clock::now();
-  result.parts = load_and_place_parts(job, &summary.warnings);
+  result.parts = load_and_place_parts(job, &summary.warnings, cache);
   std::vector<PlacedPart>& parts = result.parts;
   const std::size_t build_index = static_cast<std::size_t>(job.find_part(job.build_part().name));
   result.build_index = build_index;
@@ -264,13 +452,24 @@ JobResult compute_job(const Job& job, const ProgressFn& progress) {
     if (!job.channels[c].fields.empty()) graded_job_channels.push_back(c);
   Toolpaths& graded = result.graded;
   GradeReport& grade_report = result.grade;
-  std::optional<fields::FieldSet> field_set;
+  std::shared_ptr<const fields::FieldSet> field_set;
   if (!graded_job_channels.empty()) {
     t0 = Clock::now();
-    std::map<std::string, const TriangleMesh*> meshes;
-    for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
-    field_set = fields::build_field_set(job.channels, meshes, job.sdf, build.name, {},
-                                        progress);
+    auto build_fields = [&] {
+      std::map<std::string, const TriangleMesh*> meshes;
+      for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
+      return std::make_shared<const fields::FieldSet>(
+          fields::build_field_set(job.channels, meshes, job.sdf, build.name, {}, progress));
+    };
+    if (cache) {
+      JobCache::Impl& c = cache->impl();
+      field_set = cached<fields::FieldSet>(c.mutex, c.field_sets,
+                                           field_set_key(job, parts, build.name),
+                                           c.stats.field_set_hits, c.stats.field_set_builds,
+                                           build_fields);
+    } else {
+      field_set = build_fields();
+    }
     for (const std::string& w : field_set->report().warnings) summary.warnings.push_back(w);
     summary.timings.fields_s = seconds_since(t0);
 

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -70,15 +71,42 @@ struct JobResult {
   RunSummary summary;
 };
 
+/// Loaded meshes (keyed by file path) and built field sets (keyed by the channels, the SDF
+/// settings, the build part's name and the bytes of every placed part) shared between jobs,
+/// e.g. the variants of a batch. Thread-safe: concurrent compute_job calls may share one cache;
+/// a second caller asking for an entry being built waits for it. Entries live as long as the
+/// cache; a failed build is remembered and rethrown. Results are the same as without a cache.
+class JobCache {
+ public:
+  struct Stats {
+    std::size_t mesh_hits = 0, mesh_loads = 0;
+    std::size_t field_set_hits = 0, field_set_builds = 0;
+  };
+  struct Impl;
+
+  JobCache();
+  ~JobCache();
+  JobCache(const JobCache&) = delete;
+  JobCache& operator=(const JobCache&) = delete;
+
+  Stats stats() const;
+  Impl& impl() { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 /// Runs the pure part of a job (load, place, slice, plan, fields, grade). Writes nothing.
-JobResult compute_job(const Job& job, const ProgressFn& progress = {});
+/// With `cache`, meshes and field sets are taken from / added to it.
+JobResult compute_job(const Job& job, const ProgressFn& progress = {}, JobCache* cache = nullptr);
 
 /// Writes G-code, report.json, previews (and placed meshes) of a computed job.
 void write_job_outputs(const Job& job, JobResult& result, const RunOptions& options);
 
 /// Loads every part's mesh and places it (own transform, parent composition, placement helper).
 /// Throws InputError naming the job file and the part's JSON path.
-std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings);
+std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings,
+                                             JobCache* cache = nullptr);
 
 /// Runs `job` and writes its outputs into options.output_dir.
 RunSummary run_job(const Job& job, const RunOptions& options);
