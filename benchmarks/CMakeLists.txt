@@ -7,3 +7,10 @@ foreach(src ${VGRADE_BENCH_SOURCES})
                         benchmark::benchmark)
   vgrade_target_options(${name})
 endforeach()
+
+# Command-line helpers of benchmarks/compare_peers.sh (G-code statistics and layer pictures).
+foreach(name gcode_stats gcode_layers_png)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE vgrade::io vgrade::engine vgrade::core)
+  vgrade_target_options(${name})
+endforeach()

@@ -1,19 +1,23 @@
 // `vgrade slice MESH --layer-height H ...`: slices a mesh into layers and writes a layer summary
-// (JSON) and per-layer SVG pictures.
+// (JSON), per-layer SVG pictures and, with -o, toolpaths as G-code.
 #include <charconv>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/format.hpp"
 #include "core/parallel.hpp"
+#include "engine/path_planner.hpp"
 #include "engine/slicer.hpp"
+#include "io/gcode_writer.hpp"
 #include "io/layers_json.hpp"
 #include "io/mesh_reader.hpp"
 #include "io/svg_writer.hpp"
 #include "tools/commands.hpp"
+#include "tools/slice_settings.hpp"
 
 namespace vgrade::cli {
 
@@ -32,6 +36,14 @@ struct SliceCommandOptions {
   std::string svg_dir;
   int threads = 0;
   bool progress = false;
+
+  // Toolpaths and machine code (-o).
+  std::string gcode_path;
+  std::string syntax = "ded-esp";
+  std::optional<double> bead_width_mm;
+  std::optional<int> perimeters;
+  std::optional<double> infill_density_percent;
+  std::vector<std::string> assignments;  ///< --set key=value, in command-line order
 };
 
 Vec3 parse_direction(const std::string& text) {
@@ -97,9 +109,48 @@ void print_summary(const SliceCommandOptions& options, const LayerStack& stack) 
          std::to_string(stack.report.open_loops_dropped) + " dropped");
 }
 
+/// Settings from the named options, then every --set in order (a --set wins over a named option).
+SliceSettings to_slice_settings(const SliceCommandOptions& options) {
+  SliceSettings settings;
+  settings.gcode.dialect = io::parse_gcode_dialect(options.syntax);
+  if (options.bead_width_mm) settings.region.bead_width_mm = *options.bead_width_mm;
+  if (options.perimeters) settings.region.perimeters = *options.perimeters;
+  if (options.infill_density_percent)
+    settings.region.infill_density = *options.infill_density_percent / 100.0;
+  for (const std::string& a : options.assignments) apply_setting(settings, a);
+  settings.region.validate("slice options");
+  return settings;
+}
+
+/// The channels each dialect writes: ded-esp `esp`, laser-power `power_w`, marlin none.
+ChannelSchema dialect_channels(const SliceSettings& settings) {
+  ChannelSchema channels;
+  if (settings.gcode.dialect == io::GcodeDialect::DedEsp)
+    channels.add("esp", settings.esp_nominal);
+  else if (settings.gcode.dialect == io::GcodeDialect::LaserPower)
+    channels.add("power_w", settings.power_w_nominal);
+  return channels;
+}
+
+void write_machine_code(const SliceCommandOptions& options, const SliceSettings& settings,
+                        const LayerStack& stack) {
+  PlanReport plan_report;
+  const Toolpaths toolpaths =
+      plan_toolpaths(stack, settings.region, dialect_channels(settings), {}, &plan_report);
+  io::write_gcode_file(toolpaths, settings.gcode, options.gcode_path);
+  std::cout << "g-code:             " << options.gcode_path << " ("
+            << io::to_string(settings.gcode.dialect) << ")\n"
+            << "toolpath segments:  " << toolpaths.segment_count() << "\n"
+            << "deposition length:  " << format_fixed(toolpaths.deposition_length_mm(), 1)
+            << " mm\n";
+}
+
 void run_slice(const SliceCommandOptions& options) {
   if (options.threads < 0) throw InputError("", "--threads", "must be 0 (all cores) or more");
   ThreadLimit limit(options.threads);
+  // Settings are checked before the (slow) slicing so bad options fail at once.
+  std::optional<SliceSettings> settings;
+  if (!options.gcode_path.empty()) settings = to_slice_settings(options);
   const LayerStack stack = slice_mesh_file(options, terminal_progress(options.progress));
   if (!options.layers_json_path.empty()) {
     io::LayersJsonOptions json;
@@ -108,6 +159,7 @@ void run_slice(const SliceCommandOptions& options) {
   }
   if (!options.svg_dir.empty()) io::write_layer_svgs(options.svg_dir, stack);
   print_summary(options, stack);
+  if (settings) write_machine_code(options, *settings, stack);
 }
 
 void add_slice_options(CLI::App* cmd, SliceCommandOptions& o) {
@@ -127,6 +179,16 @@ void add_slice_options(CLI::App* cmd, SliceCommandOptions& o) {
   cmd->add_option("--svg", o.svg_dir, "Write one SVG per layer (layer_0000.svg, ...) into DIR");
   cmd->add_option("--threads", o.threads, "Worker threads (0 = all cores)");
   cmd->add_flag("--progress", o.progress, "Show progress on stderr even when not a terminal");
+  cmd->add_option("-o,--output", o.gcode_path, "Plan toolpaths and write them as G-code to FILE");
+  cmd->add_option("--syntax", o.syntax, "G-code dialect: ded-esp (default), laser-power, marlin");
+  cmd->add_option("--bead-width", o.bead_width_mm, "Bead (extrusion) width, mm (default 0.45)");
+  cmd->add_option("--perimeters", o.perimeters, "Closed loops per contour (default 2)");
+  cmd->add_option("--infill-density", o.infill_density_percent,
+                  "Sparse infill density, percent 0..100 (default 20)");
+  cmd->add_option("--set", o.assignments,
+                  "key=value for any toolpath or G-code setting (repeatable), e.g.\n"
+                  "infill_angle_deg=30, filament_diameter_mm=2.85, power_w=1500")
+      ->allow_extra_args(false);
 }
 
 }  // namespace
@@ -146,7 +208,10 @@ void add_slice_command(CLI::App& app, Context& ctx) {
       "Examples:\n"
       "  vgrade slice part.stl --layer-height 0.2\n"
       "  vgrade slice part.stl --layer-height 0.2 --first-layer-height 0.3 --layers-json l.json\n"
-      "  vgrade slice wall.stl --layer-height 1.6 --direction 1,0,0 --svg layers/\n");
+      "  vgrade slice wall.stl --layer-height 1.6 --direction 1,0,0 --svg layers/\n"
+      "  vgrade slice benchy.stl --layer-height 0.2 --syntax marlin -o benchy.gcode\n"
+      "  vgrade slice wall.stl --layer-height 1.6 --syntax laser-power --set power_w=1800 "
+      "-o wall.gcode\n");
   cmd->callback([options, &ctx] {
     run_slice(*options);
     ctx.exit_code = 0;

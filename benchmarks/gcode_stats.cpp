@@ -1,0 +1,71 @@
+// gcode_stats FILE...: layer count, deposition length and extent of G-code programs (vgrade's,
+// PrusaSlicer's, CuraEngine's), one `key=value` line each, for benchmarks/compare_peers.sh.
+//
+// Deposition is what io::parse_gcode calls it: a G1 that moves in XYZ while the process is on
+// or E advances (absolute M82 or relative M83 E, with G92 resets), so retractions, unretracts
+// and travel moves are not counted.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <limits>
+#include <string>
+
+#include "core/error.hpp"
+#include "core/format.hpp"
+#include "io/gcode_reader.hpp"
+
+namespace {
+
+void print_stats(const std::string& path) {
+  using namespace vgrade;
+  const io::GcodeProgram program = io::read_gcode_file(path);
+  std::size_t deposit_layers = 0;
+  Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
+          std::numeric_limits<double>::max()};
+  Vec3 hi{-lo.x, -lo.y, -lo.z};
+  for (const io::GcodeLayer& layer : program.layers) {
+    bool any = false;
+    for (const io::GcodeMove& m : layer.moves) {
+      if (!m.deposition) continue;
+      any = true;
+      for (const Vec3& p : {m.start, m.end}) {
+        lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+        hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+      }
+    }
+    if (any) ++deposit_layers;
+  }
+  std::cout << "file=" << path << "\n"
+            << "layers=" << io::layer_count(program) << "\n"
+            << "layers_with_deposition=" << deposit_layers << "\n"
+            << "deposition_moves=" << io::deposition_move_count(program) << "\n"
+            << "deposition_length_mm=" << format_fixed(io::deposition_length_mm(program), 1) << "\n"
+            << "travel_length_mm=" << format_fixed(io::travel_length_mm(program), 1) << "\n"
+            << "deposition_extrusion_mm=" << format_fixed(io::deposition_extrusion_mm(program), 1)
+            << "\n"
+            << "relative_extrusion=" << (program.relative_extrusion ? 1 : 0) << "\n";
+  if (deposit_layers > 0)
+    std::cout << "deposition_z_range_mm=" << format_fixed(lo.z, 3) << ".." << format_fixed(hi.z, 3)
+              << "\n"
+              << "deposition_xy_size_mm=" << format_fixed(hi.x - lo.x, 2) << "x"
+              << format_fixed(hi.y - lo.y, 2) << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << "usage: gcode_stats FILE.gcode...\n";
+    return 2;
+  }
+  try {
+    for (int i = 1; i < argc; ++i) print_stats(argv[i]);
+  } catch (const vgrade::InputError& e) {
+    std::cerr << "gcode_stats: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "gcode_stats: internal error: " << e.what() << "\n";
+    return 3;
+  }
+  return 0;
+}

@@ -1,0 +1,228 @@
+// `vgrade slice ... -o out.gcode`: the machine-code path of the slice command, checked by
+// re-parsing the written G-code (io::parse_gcode) against what the geometry demands.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "core/geometry.hpp"
+#include "io/atomic_file.hpp"
+#include "io/gcode_reader.hpp"
+#include "io/gcode_writer.hpp"
+#include "io/mesh_reader.hpp"
+#include "io/mesh_writer.hpp"
+#include "test_support.hpp"
+
+using namespace vgrade;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+/// A 20 × 10 × 4 mm box as binary STL in a fresh folder.
+std::filesystem::path write_box(const std::filesystem::path& dir) {
+  const auto path = dir / "box.stl";
+  io::write_binary_stl(path, test::make_box({0, 0, 0}, {20, 10, 4}));
+  return path;
+}
+
+/// Every move of every layer lies in `box` grown by `tol_mm` (machine frame).
+bool all_moves_inside(const io::GcodeProgram& program, const BBox3& box, double tol_mm) {
+  auto inside = [&](Vec3 p) {
+    return p.x >= box.min.x - tol_mm && p.x <= box.max.x + tol_mm && p.y >= box.min.y - tol_mm &&
+           p.y <= box.max.y + tol_mm && p.z >= box.min.z - tol_mm && p.z <= box.max.z + tol_mm;
+  };
+  for (const io::GcodeLayer& l : program.layers)
+    for (const io::GcodeMove& m : l.moves)
+      if (!inside(m.start) || !inside(m.end)) return false;
+  return true;
+}
+
+double layer_deposition_mm(const io::GcodeLayer& layer) {
+  double sum = 0.0;
+  for (const io::GcodeMove& m : layer.moves)
+    if (m.deposition) sum += m.length_mm();
+  return sum;
+}
+
+}  // namespace
+
+TEST_CASE("slice -o marlin: layers, deposition length and filament of a box", "[tools][cli]") {
+  const auto dir = test::scratch_dir("cli-slice-box");
+  const auto mesh = write_box(dir);
+  const auto gcode = dir / "box.gcode";
+  const auto r = test::run_vgrade("slice " + quoted(mesh) +
+                                  " --layer-height 0.2 --bead-width 0.45 --perimeters 2"
+                                  " --infill-density 20 --syntax marlin -o " +
+                                  quoted(gcode));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const io::GcodeProgram p = io::read_gcode_file(gcode);
+  REQUIRE(io::layer_count(p) == 20);  // 4 mm / 0.2 mm
+  for (std::size_t i = 0; i < p.layers.size(); ++i)
+    CHECK(p.layers[i].z_mm == Approx(0.2 * (i + 1)).margin(1e-6));
+  // Beads are centred half a width inside the walls, so the machine never leaves the box.
+  BBox3 box;
+  box.extend({0, 0, 0});
+  box.extend({20, 10, 4});
+  CHECK(all_moves_inside(p, box, 1e-3));
+
+  const double w = 0.45;
+  // A solid (bottom) layer covers the 200 mm² section with beads w apart: length ≈ area / w.
+  const double solid = layer_deposition_mm(p.layers[0]);
+  CHECK(solid * w == Approx(200.0).epsilon(0.12));
+  // A sparse layer: two loops (centre lines at w/2 and 3w/2 in), then 20% of the core.
+  const double loops = 2 * (20 - w + 10 - w) + 2 * (20 - 3 * w + 10 - 3 * w);
+  const double core_mm2 = (20 - 4 * w) * (10 - 4 * w);
+  const double sparse_expected = loops + 0.2 * core_mm2 / w;
+  CHECK(layer_deposition_mm(p.layers[10]) == Approx(sparse_expected).epsilon(0.15));
+
+  // E is the bead's stadium cross-section over the 1.75 mm filament's, move by move.
+  const double filament_mm2 = kPi * 0.25 * 1.75 * 1.75;
+  const double bead_mm2 = io::bead_area_mm2(w, 0.2, io::BeadArea::Stadium);
+  const double length = io::deposition_length_mm(p);
+  CHECK(io::deposition_extrusion_mm(p) == Approx(length * bead_mm2 / filament_mm2).epsilon(0.01));
+
+  // --set reaches the writer: 2.85 mm filament needs (1.75 / 2.85)² of the filament length.
+  const auto gcode285 = dir / "box285.gcode";
+  const auto r285 = test::run_vgrade("slice " + quoted(mesh) +
+                                     " --layer-height 0.2 --syntax marlin"
+                                     " --set filament_diameter_mm=2.85 -o " +
+                                     quoted(gcode285));
+  REQUIRE(r285.exit_code == 0);
+  const io::GcodeProgram p285 = io::read_gcode_file(gcode285);
+  CHECK(io::deposition_length_mm(p285) == Approx(length).epsilon(1e-6));
+  CHECK(io::deposition_extrusion_mm(p285) ==
+        Approx(io::deposition_extrusion_mm(p) * (1.75 * 1.75) / (2.85 * 2.85)).epsilon(1e-3));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("slice -o: ded-esp writes ESP, laser-power writes S, both settable", "[tools][cli]") {
+  const auto dir = test::scratch_dir("cli-slice-channels");
+  const auto mesh = write_box(dir);
+  const std::string base = "slice " + quoted(mesh) + " --layer-height 0.5 ";
+
+  const auto esp_path = dir / "esp.gcode";
+  const auto esp = test::run_vgrade(base + "-o " + quoted(esp_path));  // ded-esp is the default
+  INFO(esp.output);
+  REQUIRE(esp.exit_code == 0);
+  const io::GcodeProgram pe = io::read_gcode_file(esp_path);
+  CHECK(io::layer_count(pe) == 8);
+  const io::WordRange er = io::word_range(pe, "ESP");
+  CHECK(er.count == io::deposition_move_count(pe));
+  CHECK(er.count > 0);
+  CHECK(er.min == 1.0);
+  CHECK(er.max == 1.0);
+  CHECK(pe.word_index("S") < 0);
+
+  const auto esp2_path = dir / "esp2.gcode";
+  REQUIRE(test::run_vgrade(base + "--set esp=1.25 -o " + quoted(esp2_path)).exit_code == 0);
+  const io::WordRange er2 = io::word_range(io::read_gcode_file(esp2_path), "ESP");
+  CHECK(er2.min == 1.25);
+  CHECK(er2.max == 1.25);
+
+  const auto power_path = dir / "power.gcode";
+  const auto power = test::run_vgrade(base + "--syntax laser-power --set power_w=1500 -o " +
+                                      quoted(power_path));
+  INFO(power.output);
+  REQUIRE(power.exit_code == 0);
+  const io::GcodeProgram pp = io::read_gcode_file(power_path);
+  const io::WordRange pr = io::word_range(pp, "S");
+  CHECK(pr.count == io::deposition_move_count(pp));
+  CHECK(pr.min == 1500.0);
+  CHECK(pr.max == 1500.0);
+  CHECK(pp.word_index("ESP") < 0);
+
+  const auto marlin_path = dir / "marlin.gcode";
+  REQUIRE(test::run_vgrade(base + "--syntax marlin -o " + quoted(marlin_path)).exit_code == 0);
+  const io::GcodeProgram pm = io::read_gcode_file(marlin_path);
+  CHECK(pm.word_index("ESP") < 0);
+  CHECK(pm.word_index("S") < 0);
+  CHECK(io::deposition_extrusion_mm(pm) > 0.0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("slice --set infill_angle_deg reaches the planner", "[tools][cli]") {
+  const auto dir = test::scratch_dir("cli-slice-angle");
+  const auto mesh = write_box(dir);
+  for (const double angle : {0.0, 90.0}) {
+    const auto path = dir / "a.gcode";
+    const auto r = test::run_vgrade(
+        "slice " + quoted(mesh) + " --layer-height 0.25 --syntax marlin --set infill_angle_deg=" +
+        std::to_string(static_cast<int>(angle)) +
+        " --set alternate_angle=false --set zigzag=false -o " + quoted(path));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    const io::GcodeProgram p = io::read_gcode_file(path);
+    // The 10 middle layers (no skin): every infill move longer than 1 mm runs along the angle.
+    std::size_t checked = 0;
+    for (std::size_t i = 3; i + 3 < p.layers.size(); ++i)
+      for (const io::GcodeMove& m : p.layers[i].moves) {
+        if (!m.deposition || m.kind != PathKind::Infill || m.length_mm() < 1.0) continue;
+        const Vec3 d = m.end - m.start;
+        const double across = angle == 0.0 ? std::abs(d.y) : std::abs(d.x);
+        CHECK(across < 1e-3);
+        ++checked;
+      }
+    CHECK(checked > 30);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("slice -o rejects bad settings with exit code 2", "[tools][cli]") {
+  const auto dir = test::scratch_dir("cli-slice-bad");
+  const auto mesh = write_box(dir);
+  const auto out = dir / "bad.gcode";
+  const std::string base = "slice " + quoted(mesh) + " --layer-height 0.5 -o " + quoted(out) + " ";
+
+  const auto unknown = test::run_vgrade(base + "--set infill_angle=30");
+  CHECK(unknown.exit_code == 2);
+  CHECK(unknown.output.find("--set") != std::string::npos);
+  CHECK(unknown.output.find("infill_angle") != std::string::npos);
+  // The message lists the valid keys.
+  CHECK(unknown.output.find("infill_angle_deg") != std::string::npos);
+  CHECK(unknown.output.find("filament_diameter_mm") != std::string::npos);
+
+  const auto not_number = test::run_vgrade(base + "--set bead_width_mm=wide");
+  CHECK(not_number.exit_code == 2);
+  CHECK(not_number.output.find("bead_width_mm") != std::string::npos);
+
+  const auto no_equals = test::run_vgrade(base + "--set perimeters");
+  CHECK(no_equals.exit_code == 2);
+
+  const auto syntax = test::run_vgrade(base + "--syntax rs274");
+  CHECK(syntax.exit_code == 2);
+  CHECK(syntax.output.find("--syntax") != std::string::npos);
+
+  const auto density = test::run_vgrade(base + "--infill-density 150");
+  CHECK(density.exit_code == 2);
+  CHECK(density.output.find("infill_density") != std::string::npos);
+
+  const auto pattern = test::run_vgrade(base + "--set infill_pattern=honeycomb");
+  CHECK(pattern.exit_code == 2);
+  CHECK_FALSE(std::filesystem::exists(out));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("slice -o marlin on Benchy: 240 layers inside the mesh's box", "[tools][cli][slow]") {
+  const auto dir = test::scratch_dir("cli-slice-benchy");
+  const auto mesh_path = test::model_path("benchy_80k.stl");
+  const auto gcode = dir / "benchy.gcode";
+  const auto r = test::run_vgrade("slice " + quoted(mesh_path) +
+                                  " --layer-height 0.2 --bead-width 0.45 --perimeters 2"
+                                  " --infill-density 20 --syntax marlin -o " +
+                                  quoted(gcode));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const io::GcodeProgram p = io::read_gcode_file(gcode);
+  const BBox3 box = io::read_mesh(mesh_path).bbox();
+  // 48.000 mm tall at 0.2 mm: PrusaSlicer and CuraEngine also give 240.
+  CHECK(io::layer_count(p) == static_cast<std::size_t>(std::lround(box.size().z / 0.2)));
+  CHECK(p.declared_layer_count == static_cast<int>(io::layer_count(p)));
+  CHECK(all_moves_inside(p, box, 1e-3));
+  for (const io::GcodeLayer& l : p.layers) CHECK(layer_deposition_mm(l) > 0.0);
+  std::filesystem::remove_all(dir);
+}
