@@ -9,6 +9,7 @@
 #include "engine/path_order.hpp"
 #include "engine/perimeters.hpp"
 #include "engine/polygon_ops.hpp"
+#include "engine/settings_regions.hpp"
 #include "engine/skeleton.hpp"
 
 namespace vgrade {
@@ -121,6 +122,8 @@ struct LayerEmitter {
   Vec2 position{};
   bool has_position = false;
 
+  std::uint32_t region = 0;  // Path::region of the paths emitted next
+
   void emit(const OrderablePath& p, PathKind kind, double speed) {
     if (travel && has_position && !(position == p.points.front())) {
       const Vec2 hop[2] = {position, p.points.front()};
@@ -129,7 +132,7 @@ struct LayerEmitter {
         ++report.travel_paths;
     }
     const int index = out.add_path(kind, p.closed, p.points, static_cast<float>(s.bead_width_mm),
-                                   static_cast<float>(speed), nominal);
+                                   static_cast<float>(speed), nominal, region);
     if (index < 0) return;
     const Path& path = out.paths[static_cast<std::size_t>(index)];
     if (p.width_mm.size() == p.points.size() &&
@@ -177,7 +180,8 @@ std::vector<Polyline> raster(const ExPolygons& area, double spacing, double angl
 }
 
 void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeometry>& geometry,
-                const RegionSettings& s, const std::vector<float>& nominal, Vec2 start,
+                const RegionSettings& s, std::span<const SettingsRegion> regions,
+                const std::vector<float>& nominal, Vec2 start,
                 const PlanOptions& options, LayerToolpaths& out, PlanReport& report) {
   out.index = layer.index;
   out.z_mm = layer.z_top;
@@ -253,21 +257,65 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
     if (infill.empty()) continue;
     ExPolygons skin = skin_area(infill, above, above_complete, below, below_complete);
     std::erase_if(skin, [&](const ExPolygon& p) { return area(p) < s.min_area_mm2; });
-    const ExPolygons sparse = skin.empty() ? infill : difference_ex(infill, skin);
-    if (!skin.empty()) {
-      any_skin = true;
-      auto paths = as_open(raster(skin, s.bead_width_mm, skin_angle, false, s),
-                           s.min_path_length_mm, report.dropped_paths);
-      report.skin_paths += paths.size();
-      em.emit_group(std::move(paths), PathKind::Skin, s.skin_speed_mm_s);
+
+    // Skin and sparse infill of one piece of the infill area, with a density and angle.
+    auto fill_piece = [&](const ExPolygons& piece, const ExPolygons& piece_skin, double density,
+                          double sparse_angle) {
+      const ExPolygons sparse = piece_skin.empty() ? piece : difference_ex(piece, piece_skin);
+      if (!piece_skin.empty()) {
+        any_skin = true;
+        auto paths = as_open(raster(piece_skin, s.bead_width_mm, skin_angle, false, s),
+                             s.min_path_length_mm, report.dropped_paths);
+        report.skin_paths += paths.size();
+        em.emit_group(std::move(paths), PathKind::Skin, s.skin_speed_mm_s);
+      }
+      if (density > 0.0 && !sparse.empty()) {
+        const double spacing = infill_spacing_mm(s.bead_width_mm, density, grid);
+        auto paths = as_open(raster(sparse, spacing, sparse_angle, grid, s), s.min_path_length_mm,
+                             report.dropped_paths);
+        report.infill_paths += paths.size();
+        em.emit_group(std::move(paths), PathKind::Infill, s.infill_speed_mm_s);
+      }
+    };
+
+    const InfillSplit split = regions.empty()
+                                  ? InfillSplit{}
+                                  : split_infill_area(infill, regions, li, s.min_area_mm2);
+    if (std::all_of(split.pieces.begin(), split.pieces.end(),
+                    [](const ExPolygons& p) { return p.empty(); })) {
+      fill_piece(infill, skin, s.infill_density, infill_angle);  // no region reaches the island
+      continue;
     }
-    if (s.infill_density > 0.0 && !sparse.empty()) {
-      const double spacing = infill_spacing_mm(s.bead_width_mm, s.infill_density, grid);
-      auto paths = as_open(raster(sparse, spacing, infill_angle, grid, s), s.min_path_length_mm,
-                           report.dropped_paths);
-      report.infill_paths += paths.size();
-      em.emit_group(std::move(paths), PathKind::Infill, s.infill_speed_mm_s);
+    em.region = 0;
+    fill_piece(split.base, skin.empty() ? skin : intersection_ex(split.base, skin),
+               s.infill_density, infill_angle);
+    for (std::size_t r = 0; r < regions.size(); ++r) {
+      const ExPolygons& piece = split.pieces[r];
+      const SettingsOverrides& o = regions[r].overrides;
+      if (piece.empty() || !o.infill) continue;
+      em.region = static_cast<std::uint32_t>(r + 1);
+      ExPolygons inner = piece;
+      if (o.perimeters.value_or(0) > 0) {
+        PerimeterOptions po;
+        po.bead_width_mm = s.bead_width_mm;
+        po.perimeters = *o.perimeters;
+        po.split_thin = false;
+        po.min_area_mm2 = s.min_area_mm2;
+        Perimeters extra = make_perimeters(piece, po);
+        std::vector<OrderablePath> loops;
+        for (const PerimeterLoop& l : extra.loops) loops.push_back({l.ring, {}, true});
+        report.region_loops += loops.size();
+        em.emit_group(std::move(loops), PathKind::Inset, s.perimeter_speed_mm_s);
+        inner = std::move(extra.infill_area);
+      }
+      if (!inner.empty()) {
+        const double angle =
+            o.infill_angle_deg.value_or(s.infill_angle_deg) + (s.alternate_angle && odd ? 90.0 : 0.0);
+        fill_piece(inner, skin.empty() ? skin : intersection_ex(inner, skin),
+                   o.infill_density.value_or(s.infill_density), angle);
+      }
     }
+    em.region = 0;
   }
   if (any_skin) ++report.skin_layers;
 }
@@ -277,7 +325,20 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
 Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings,
                          const ChannelSchema& channels, const PlanOptions& options,
                          PlanReport* report) {
+  return plan_toolpaths(stack, settings, {}, channels, options, report);
+}
+
+Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings,
+                         std::span<const SettingsRegion> regions, const ChannelSchema& channels,
+                         const PlanOptions& options, PlanReport* report) {
   settings.validate();
+  for (const SettingsRegion& r : regions) {
+    r.validate("settings region '" + r.name + "'");
+    if (r.layers.size() != stack.layers.size())
+      throw InternalError("plan_toolpaths: settings region '" + r.name + "' has " +
+                          std::to_string(r.layers.size()) + " layers, the build " +
+                          std::to_string(stack.layers.size()));
+  }
   if (channels.names.size() != channels.nominal.size())
     throw InternalError("plan_toolpaths: channel schema names and nominal values differ in size");
   Toolpaths result;
@@ -303,7 +364,7 @@ Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings
   for_each_index(
       n,
       [&](std::size_t i) {
-        plan_layer(stack.layers[i], i, geometry, settings, nominal, start, options,
+        plan_layer(stack.layers[i], i, geometry, settings, regions, nominal, start, options,
                    result.layers[i], reports[i]);
       },
       options.policy);
@@ -320,6 +381,7 @@ Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings
       total.travel_paths += r.travel_paths;
       total.skin_layers += r.skin_layers;
       total.dropped_paths += r.dropped_paths;
+      total.region_loops += r.region_loops;
     }
     *report = total;
   }

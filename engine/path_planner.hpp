@@ -6,11 +6,13 @@
 /// values. Layers are planned in parallel; the result is identical at any thread count.
 
 #include <cstddef>
+#include <span>
 
 #include "core/geometry.hpp"
 #include "core/parallel.hpp"
 #include "engine/layer_stack.hpp"
 #include "engine/region_settings.hpp"
+#include "engine/settings_regions.hpp"
 #include "engine/toolpath.hpp"
 
 namespace vgrade {
@@ -35,6 +37,7 @@ struct PlanReport {
   std::size_t travel_paths = 0;
   std::size_t skin_layers = 0;     ///< layers with any skin
   std::size_t dropped_paths = 0;   ///< deposition paths shorter than min_path_length_mm
+  std::size_t region_loops = 0;    ///< extra loops of settings regions with `perimeters` set
 };
 
 /// Plans every layer of `stack` with `settings` (validated; InputError for bad values).
@@ -43,5 +46,14 @@ struct PlanReport {
 Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings,
                          const ChannelSchema& channels, const PlanOptions& options = {},
                          PlanReport* report = nullptr);
+
+/// The same with settings regions (priority order: the first wins where they overlap; each
+/// has one cross-section per layer of `stack`, InternalError otherwise; InputError for a bad
+/// override). Semantics in settings_regions.hpp: build perimeters are unchanged, the infill
+/// area is split by the regions and each piece filled with its own settings; paths planned
+/// with region r's settings carry Path::region = r + 1. No regions = the overload above.
+Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings,
+                         std::span<const SettingsRegion> regions, const ChannelSchema& channels,
+                         const PlanOptions& options = {}, PlanReport* report = nullptr);
 
 }  // namespace vgrade
