@@ -440,8 +440,20 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
   // Plan.
   t0 = Clock::now();
   const RegionSettings region = region_settings_for(job);
+  // Settings parts, in file order (the first wins where they overlap), cut at the build's layers.
+  std::vector<SettingsRegion> settings_regions;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (parts[i].role != PartRole::Settings) continue;
+    SettingsRegion r;
+    r.name = parts[i].name;
+    for (Layer& l : slice_mesh_at_layers(parts[i].mesh, stack, slice).layers)
+      r.layers.push_back(std::move(l.polygons));
+    const RegionOverrides& o = job.parts[i].settings;
+    r.overrides = {o.infill_density, o.infill_angle_deg, o.perimeters, o.infill.value_or(true)};
+    settings_regions.push_back(std::move(r));
+  }
   PlanReport& plan_report = result.plan;
-  result.planned = plan_toolpaths(stack, region, schema, {}, &plan_report);
+  result.planned = plan_toolpaths(stack, region, settings_regions, schema, {}, &plan_report);
   const Toolpaths& planned = result.planned;
   summary.segments_planned = planned.segment_count();
   summary.timings.plan_s = seconds_since(t0);
