@@ -84,6 +84,38 @@ std::string run_report_json(const RunReportInput& in) {
                {"travel_paths", in.plan.travel_paths},     {"skin_layers", in.plan.skin_layers},
                {"dropped_paths", in.plan.dropped_paths}};
 
+  // Paths per settings region (Path::region: 0 = the build's own settings, r = the r-th
+  // settings part in file order), counted on the planned toolpaths.
+  {
+    std::vector<std::string> names{"build"};
+    for (const Part& p : in.job.parts)
+      if (p.role == PartRole::Settings) names.push_back(p.name);
+    std::vector<std::size_t> paths(names.size(), 0), infill(names.size(), 0);
+    std::vector<double> infill_mm(names.size(), 0.0), deposition_mm(names.size(), 0.0);
+    for (const LayerToolpaths& l : in.planned.layers)
+      for (const Path& p : l.paths) {
+        if (p.kind == PathKind::Travel || p.region >= names.size()) continue;
+        double len = 0.0;
+        for (std::uint32_t k = 0; k + 1 < p.count; ++k)
+          len += length(l.points[p.first + k + 1] - l.points[p.first + k]);
+        ++paths[p.region];
+        deposition_mm[p.region] += len;
+        if (p.kind == PathKind::Infill) {
+          ++infill[p.region];
+          infill_mm[p.region] += len;
+        }
+      }
+    ordered_json regions = ordered_json::array();
+    for (std::size_t r = 0; r < names.size(); ++r)
+      regions.push_back({{"region", r},
+                         {"name", names[r]},
+                         {"paths", paths[r]},
+                         {"infill_paths", infill[r]},
+                         {"deposition_length_mm", r6(deposition_mm[r])},
+                         {"infill_length_mm", r6(infill_mm[r])}});
+    j["regions"] = regions;
+  }
+
   const ChannelSchema& schema = in.graded.channels;
   std::vector<int> decimals(schema.size(), 2);
   for (std::size_t c = 0; c < schema.size(); ++c)
