@@ -264,7 +264,7 @@ void key_vec(std::string& k, const Vec3& v) {
 }
 
 /// 64-bit FNV-1a.
-std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ull) {
+std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 14695981039346656037ull) {
   const auto* b = static_cast<const unsigned char*>(data);
   for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
   return h;
@@ -336,7 +336,7 @@ std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
     key_str(k, p.name);
     const std::size_t nv = p.mesh.vertices.size() * sizeof(Vec3);
     const std::size_t nf = p.mesh.faces.size() * sizeof(p.mesh.faces[0]);
-    for (std::uint64_t seed : {1469598103934665603ull, 0x9e3779b97f4a7c15ull}) {
+    for (std::uint64_t seed : {14695981039346656037ull, 0x9e3779b97f4a7c15ull}) {
       std::uint64_t h = fnv1a(p.mesh.vertices.data(), nv, seed);
       h = fnv1a(p.mesh.faces.data(), nf, h);
       key_bytes(k, &h, sizeof h);
