@@ -20,6 +20,8 @@ void add_fields_command(CLI::App& app, Context& ctx);
 void add_validate_command(CLI::App& app, Context& ctx);
 /// `vgrade slice MESH --layer-height H ...` (cmd_slice.cpp).
 void add_slice_command(CLI::App& app, Context& ctx);
+/// `vgrade batch SWEEP -o OUTDIR [--shard I/N] | --merge OUTDIR` (cmd_batch.cpp).
+void add_batch_command(CLI::App& app, Context& ctx);
 
 
 /// A progress display on stderr: active when stderr is a terminal or `force` is set.

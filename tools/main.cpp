@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   vgrade::cli::add_fields_command(app, ctx);
   vgrade::cli::add_validate_command(app, ctx);
   vgrade::cli::add_slice_command(app, ctx);
+  vgrade::cli::add_batch_command(app, ctx);
 
   try {
     app.parse(argc, argv);
