@@ -75,26 +75,27 @@ vgrade_cmd=("$vgrade" slice "$model" --layer-height 0.2 --first-layer-height 0.2
   --bead-width 0.45 --perimeters 2 --infill-density 20 --syntax marlin
   -o "$out/vgrade.gcode")
 
-# time_cmd NAME CMD...: prints the mean wall seconds over $runs runs (after one warm-up).
+# time_cmd NAME CMD...: prints "wall cpu", the mean wall and user+system seconds over $runs runs
+# (the untimed run before it warms the caches). CPU time is the steadier number on a shared, loaded machine.
 time_cmd() {
   local name="$1"; shift
   local quoted; quoted="$(printf '%q ' "$@")"
   if command -v hyperfine >/dev/null 2>&1; then
-    hyperfine --style none --warmup 1 --runs "$runs" --export-csv "$out/$name.time.csv" \
+    hyperfine --style none --warmup 0 --runs "$runs" --export-csv "$out/$name.time.csv" \
       "$quoted >/dev/null 2>&1" >/dev/null 2>&1
-    awk -F, 'NR == 2 { printf "%.3f\n", $2 }' "$out/$name.time.csv"
+    awk -F, 'NR == 2 { printf "%.3f %.3f\n", $2, $5 + $6 }' "$out/$name.time.csv"
   else
     "$@" >/dev/null 2>&1
-    local sum=0 t
+    local log="$out/$name.time.txt"
+    : >"$log"
     for ((i = 0; i < runs; ++i)); do
-      t="$( { /usr/bin/time -f %e "$@" >/dev/null 2>/dev/null; } 2>&1 | tail -n1)"
-      sum="$(awk -v a="$sum" -v b="$t" 'BEGIN { print a + b }')"
+      /usr/bin/time -a -o "$log" -f "%e %U %S" "$@" >/dev/null 2>&1
     done
-    awk -v s="$sum" -v n="$runs" 'BEGIN { printf "%.3f\n", s / n }'
+    awk '{ w += $1; c += $2 + $3; n++ } END { printf "%.3f %.3f\n", w / n, c / n }' "$log"
   fi
 }
 
-declare -A secs layers length
+declare -A secs cpu layers length
 for name in prusaslicer curaengine vgrade; do
   case "$name" in
     prusaslicer) cmd=("${prusa_cmd[@]}") ;;
@@ -102,7 +103,7 @@ for name in prusaslicer curaengine vgrade; do
     vgrade) cmd=("${vgrade_cmd[@]}") ;;
   esac
   "${cmd[@]}" >"$out/$name.log" 2>&1 || { echo "$name failed, see $out/$name.log" >&2; exit 1; }
-  secs[$name]="$(time_cmd "$name" "${cmd[@]}")"
+  read -r secs[$name] cpu[$name] < <(time_cmd "$name" "${cmd[@]}")
   "$stats" "$out/$name.gcode" >"$out/$name.stats"
   layers[$name]="$(sed -n 's/^layers=//p' "$out/$name.stats")"
   length[$name]="$(sed -n 's/^deposition_length_mm=//p' "$out/$name.stats")"
@@ -113,17 +114,19 @@ done
 
 {
   echo "model: $model ($(nproc) cores, $runs timed runs each)"
-  printf '%-12s %8s %8s %16s\n' slicer wall_s layers deposition_mm
+  printf '%-12s %8s %8s %8s %16s\n' slicer wall_s cpu_s layers deposition_mm
   for name in prusaslicer curaengine vgrade; do
-    printf '%-12s %8s %8s %16s\n' "$name" "${secs[$name]}" "${layers[$name]}" "${length[$name]}"
+    printf '%-12s %8s %8s %8s %16s\n' "$name" "${secs[$name]}" "${cpu[$name]}" \
+      "${layers[$name]}" "${length[$name]}"
   done
   awk -v vl="${layers[vgrade]}" -v pl="${layers[prusaslicer]}" \
       -v vd="${length[vgrade]}" -v pd="${length[prusaslicer]}" -v cd="${length[curaengine]}" \
-      -v vt="${secs[vgrade]}" -v ct="${secs[curaengine]}" -v pt="${secs[prusaslicer]}" 'BEGIN {
+      -v vt="${secs[vgrade]}" -v ct="${secs[curaengine]}" -v pt="${secs[prusaslicer]}" \
+      -v vc="${cpu[vgrade]}" -v cc="${cpu[curaengine]}" 'BEGIN {
     printf "layers vgrade - prusaslicer: %+d (target 0)\n", vl - pl
     printf "deposition vgrade / prusaslicer: %.3f (target 0.85..1.15)\n", vd / pd
     printf "deposition curaengine / prusaslicer: %.3f\n", cd / pd
-    printf "time vgrade / curaengine: %.3f (target <= 0.5)\n", vt / ct
+    printf "time vgrade / curaengine: %.3f wall (target <= 0.5), %.3f cpu\n", vt / ct, vc / cc
     printf "time vgrade / prusaslicer: %.3f\n", vt / pt
   }'
   echo "picture: $out/benchy-vs-prusaslicer.png"

@@ -20,6 +20,8 @@ void print_stats(const std::string& path) {
   using namespace vgrade;
   const io::GcodeProgram program = io::read_gcode_file(path);
   std::size_t deposit_layers = 0;
+  constexpr std::size_t kKinds = static_cast<std::size_t>(PathKind::Travel) + 1;
+  double kind_length_mm[kKinds] = {};
   Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
           std::numeric_limits<double>::max()};
   Vec3 hi{-lo.x, -lo.y, -lo.z};
@@ -28,6 +30,7 @@ void print_stats(const std::string& path) {
     for (const io::GcodeMove& m : layer.moves) {
       if (!m.deposition) continue;
       any = true;
+      kind_length_mm[static_cast<std::size_t>(m.kind)] += m.length_mm();
       for (const Vec3& p : {m.start, m.end}) {
         lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
         hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
@@ -44,6 +47,10 @@ void print_stats(const std::string& path) {
             << "deposition_extrusion_mm=" << format_fixed(io::deposition_extrusion_mm(program), 1)
             << "\n"
             << "relative_extrusion=" << (program.relative_extrusion ? 1 : 0) << "\n";
+  // By `;TYPE:` (travel = deposition under no or an unknown type, e.g. Cura's SKIRT).
+  for (std::size_t k = 0; k < kKinds; ++k)
+    std::cout << "length_" << to_string(static_cast<PathKind>(k))
+              << "_mm=" << format_fixed(kind_length_mm[k], 1) << "\n";
   if (deposit_layers > 0)
     std::cout << "deposition_z_range_mm=" << format_fixed(lo.z, 3) << ".." << format_fixed(hi.z, 3)
               << "\n"
