@@ -203,6 +203,10 @@ TEST_CASE("slice -o rejects bad settings with exit code 2", "[tools][cli]") {
 
   const auto pattern = test::run_vgrade(base + "--set infill_pattern=honeycomb");
   CHECK(pattern.exit_code == 2);
+  // G-code options are checked by the writer, after planning: still exit 2, still no file.
+  const auto decimals = test::run_vgrade(base + "--set coordinate_decimals=12");
+  CHECK(decimals.exit_code == 2);
+  CHECK(decimals.output.find("coordinate_decimals") != std::string::npos);
   CHECK_FALSE(std::filesystem::exists(out));
   std::filesystem::remove_all(dir);
 }
