@@ -90,14 +90,17 @@ void set_at(OrderedJson& root, const std::vector<PathStep>& steps, const Ordered
         throw InputError(source, path,
                          "index " + std::to_string(step.index) + " is out of range: " + where +
                              " has " + std::to_string(node->size()) + " elements");
-      where += "[" + std::to_string(step.index) + "]";
+      where += '[';
+      where += std::to_string(step.index);
+      where += ']';
       node = &(*node)[step.index];
     } else {
       if (!node->is_object())
         throw InputError(source, path,
                          (where.empty() ? std::string("the job") : where) + " is " +
                              node->type_name() + ", not an object");
-      where += (where.empty() ? "" : ".") + step.key;
+      if (!where.empty()) where += '.';
+      where += step.key;
       if (!node->contains(step.key)) {
         // A missing last key is added; a missing intermediate key becomes an object
         // (unless an index follows: arrays are not invented).
@@ -130,7 +133,10 @@ void check_keys(const Json& obj, const std::set<std::string>& allowed, const std
   for (auto it = obj.begin(); it != obj.end(); ++it) {
     if (allowed.count(it.key())) continue;
     std::string list;
-    for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+    for (const std::string& a : allowed) {
+      if (!list.empty()) list += ", ";
+      list += a;
+    }
     throw InputError(source, path.empty() ? it.key() : path + "." + it.key(),
                      "unknown key; allowed here: " + list);
   }

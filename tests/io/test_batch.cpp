@@ -2,6 +2,7 @@
 // parallel + shared work byte-identical to serial without sharing.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
@@ -241,4 +242,33 @@ TEST_CASE("parallel variants with shared work give the bytes of serial unshared 
   }
   // lead_mm and the ramp start both change the G-code: all 12 differ.
   CHECK(distinct_gcode.size() == 12);
+}
+
+TEST_CASE("vgrade batch: Slurm array variables pick the shard; --merge joins", "[batch]") {
+  const fs::path dir = test::scratch_dir("batch_slurm");
+  write_and_load(dir, cube_sweep());
+  const std::string sweep = (dir / "sweep.json").string();
+  const std::string out = (dir / "out").string();
+  ::setenv("SLURM_ARRAY_TASK_ID", "2", 1);  // an array 1-2: task 2 is shard 1 of 2
+  ::setenv("SLURM_ARRAY_TASK_MIN", "1", 1);
+  ::setenv("SLURM_ARRAY_TASK_COUNT", "2", 1);
+  const auto slurm = test::run_vgrade("batch " + sweep + " -o " + out);
+  ::unsetenv("SLURM_ARRAY_TASK_ID");
+  ::unsetenv("SLURM_ARRAY_TASK_MIN");
+  ::unsetenv("SLURM_ARRAY_TASK_COUNT");
+  CHECK(slurm.exit_code == 0);
+  REQUIRE(fs::is_regular_file(dir / "out" / "manifest.shard-1-of-2.json"));
+  const nlohmann::json shard1 = read_json(dir / "out" / "manifest.shard-1-of-2.json");
+  REQUIRE(shard1["variants"].size() == 3);
+  for (const auto& v : shard1["variants"]) CHECK(v["index"].get<int>() % 2 == 1);
+
+  const auto half = test::run_vgrade("batch --merge " + out);
+  CHECK(half.exit_code == 1);
+  CHECK(half.output.find("3 missing") != std::string::npos);
+
+  CHECK(test::run_vgrade("batch " + sweep + " -o " + out + " --shard 2/2").exit_code == 2);
+  CHECK(test::run_vgrade("batch " + sweep + " -o " + out + " --shard 0/2 -q").exit_code == 0);
+  const auto full = test::run_vgrade("batch --merge " + out);
+  CHECK(full.exit_code == 0);
+  CHECK(read_json(dir / "out" / "manifest.json")["variants"].size() == 6);
 }
