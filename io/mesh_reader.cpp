@@ -470,7 +470,9 @@ Soup parse_off(const std::string& file, std::string_view text) {
   if (n_vertices < 0 || n_faces < 0 || n_vertices > 0xfffffffeLL)
     throw InputError(file, lines.where(), "negative or too large element counts");
 
-  soup.points.reserve(static_cast<std::size_t>(n_vertices));
+  // A vertex line takes at least 6 bytes ("0 0 0\n"): never reserve more than the file can
+  // hold, whatever the header announces (a count of 4e9 would ask for ~100 GB).
+  soup.points.reserve(std::min(static_cast<std::size_t>(n_vertices), text.size() / 6 + 1));
   for (long long i = 0; i < n_vertices; ++i) {
     // One vertex per line; anything after x y z (normal, colour, texture) is ignored.
     do {
@@ -584,9 +586,11 @@ class SoupImporter final : public OpenMesh::IO::BaseImporter {
   void add_texture_information(int, std::string) override {}
 
   void reserve(unsigned int n_vertices, unsigned int, unsigned int n_faces) override {
-    soup.points.reserve(n_vertices);
-    soup.triangles.reserve(n_faces);
+    // The counts come from the file's header: trust them only as far as the file is long.
+    soup.points.reserve(std::min<std::size_t>(n_vertices, max_elements));
+    soup.triangles.reserve(std::min<std::size_t>(n_faces, max_elements));
   }
+  std::size_t max_elements = 0;  ///< file size in bytes: no element takes less than a byte
   std::size_t n_vertices() const override { return soup.points.size(); }
   std::size_t n_faces() const override { return faces_seen; }
   std::size_t n_edges() const override { return 0; }
@@ -633,6 +637,13 @@ PlyHeader parse_ply_header(const std::string& file, std::string_view data) {
     if (end == std::string_view::npos)
       throw InputError(file, "", "truncated PLY header (no 'end_header')");
     offset = end + 1;
+    // OpenMesh's header parser can spin on control bytes inside a header line; refuse them.
+    for (std::size_t i = line_start; i < end; ++i) {
+      const auto c = static_cast<unsigned char>(data[i]);
+      if (c < 0x20 && c != '\t' && c != '\r')
+        throw InputError(file, "", "PLY header holds a control byte (" + std::to_string(c) +
+                                       ") at offset " + std::to_string(i) + "; malformed header");
+    }
     LineReader line(data.substr(line_start, end - line_start), false);
     line.next();
     const std::string_view key = line.token();
@@ -685,6 +696,7 @@ Soup read_ply(const std::filesystem::path& path, std::string_view data) {
     }
   }
   SoupImporter importer;
+  importer.max_elements = data.size();
   bool ok = false;
   {
     std::lock_guard lock(openmesh_mutex());
