@@ -374,7 +374,9 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
       JobCache::Impl& c = cache->impl();
       const auto loaded = cached<LoadedMesh>(
           c.mutex, c.meshes, mesh_key(job.parts[i].mesh), c.stats.mesh_hits, c.stats.mesh_loads,
-          [&] { return std::make_shared<const LoadedMesh>(read_and_check_mesh(job.parts[i].mesh)); });
+          [&] {
+            return std::make_shared<const LoadedMesh>(read_and_check_mesh(job.parts[i].mesh));
+          });
       meshes[i] = loaded->mesh;
       mesh_warnings = loaded->warnings;
     } else {
