@@ -5,10 +5,9 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
-
-#include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
 #include "core/parallel.hpp"
@@ -160,8 +159,8 @@ VariantRecord run_variant(const Sweep& sweep, const SweepVariant& variant,
     std::error_code ec;
     fs::rename(temp_dir, final_dir, ec);
     if (ec)
-      throw InputError(final_dir.string(), "", "cannot move the variant folder into place: " +
-                                                   ec.message());
+      throw InputError(final_dir.string(), "",
+                       "cannot move the variant folder into place: " + ec.message());
     rec.status = VariantStatus::Ok;
     rec.timings = result.summary.timings;
     rec.warnings = result.summary.warnings;
@@ -202,9 +201,12 @@ std::string manifest_text(const Sweep& sweep, const Shard& shard,
 
 std::string_view to_string(VariantStatus status) {
   switch (status) {
-    case VariantStatus::Ok: return "ok";
-    case VariantStatus::Failed: return "failed";
-    case VariantStatus::Skipped: return "skipped";
+    case VariantStatus::Ok:
+      return "ok";
+    case VariantStatus::Failed:
+      return "failed";
+    case VariantStatus::Skipped:
+      return "skipped";
   }
   return "failed";
 }
@@ -316,8 +318,8 @@ MergeResult merge_shard_manifests(const fs::path& output_dir) {
         first = j;
         count = c;
         mr.total = total;
-      } else if (c != count || total != mr.total ||
-                 j.at("sweep") != first.at("sweep") || j.at("base_job") != first.at("base_job")) {
+      } else if (c != count || total != mr.total || j.at("sweep") != first.at("sweep") ||
+                 j.at("base_job") != first.at("base_job")) {
         throw InputError(f.string(), "",
                          "does not belong to the same sweep and shard count as " +
                              mr.shard_files.front().string());
@@ -334,9 +336,9 @@ MergeResult merge_shard_manifests(const fs::path& output_dir) {
       for (const Json& v : j.at("variants")) {
         const std::size_t index = v.at("index").get<std::size_t>();
         if (index >= mr.total)
-          throw InputError(f.string(), "variants", "index " + std::to_string(index) +
-                                                       " is beyond the sweep's " +
-                                                       std::to_string(mr.total) + " variants");
+          throw InputError(f.string(), "variants",
+                           "index " + std::to_string(index) + " is beyond the sweep's " +
+                               std::to_string(mr.total) + " variants");
         auto [it, fresh] = by_index.emplace(index, std::make_pair(v, f));
         if (!fresh)
           throw InputError(f.string(), "variants",

@@ -73,7 +73,7 @@ struct BatchOptions {
 struct BatchResult {
   std::vector<VariantRecord> records;  ///< this shard's variants, by index
   std::size_t ok = 0, failed = 0, skipped = 0;
-  std::filesystem::path manifest;      ///< manifest.json or manifest.shard-I-of-N.json
+  std::filesystem::path manifest;  ///< manifest.json or manifest.shard-I-of-N.json
   JobCache::Stats cache;
   double elapsed_s = 0.0;
 };
@@ -90,10 +90,10 @@ std::string variant_input_hash(const std::string& job_text, const Job& job);
 std::string manifest_name(const Shard& shard);
 
 struct MergeResult {
-  std::size_t total = 0;               ///< variants in the sweep
-  std::size_t merged = 0;              ///< variants found in the shard manifests
+  std::size_t total = 0;   ///< variants in the sweep
+  std::size_t merged = 0;  ///< variants found in the shard manifests
   std::size_t failed = 0;
-  std::vector<std::size_t> missing;    ///< indices not in any shard manifest
+  std::vector<std::size_t> missing;  ///< indices not in any shard manifest
   std::vector<std::filesystem::path> shard_files;
   std::filesystem::path manifest;
 };

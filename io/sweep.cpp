@@ -5,9 +5,8 @@
 #include <cstdlib>
 #include <limits>
 #include <map>
-#include <set>
-
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -123,8 +122,7 @@ double round_significant(double v) {
 const Json& require(const Json& obj, const std::string& key, const std::string& source,
                     const std::string& path) {
   auto it = obj.find(key);
-  if (it == obj.end())
-    throw InputError(source, path, "missing required key \"" + key + "\"");
+  if (it == obj.end()) throw InputError(source, path, "missing required key \"" + key + "\"");
   return *it;
 }
 
@@ -143,8 +141,7 @@ void check_keys(const Json& obj, const std::set<std::string>& allowed, const std
 }
 
 double finite_number(const Json& j, const std::string& source, const std::string& path) {
-  if (!j.is_number())
-    throw InputError(source, path, "expected a number, got " + type_name(j));
+  if (!j.is_number()) throw InputError(source, path, "expected a number, got " + type_name(j));
   const double v = j.get<double>();
   if (!std::isfinite(v)) throw InputError(source, path, "must be finite");
   return v;
@@ -172,8 +169,8 @@ std::vector<std::string> range_values(const Json& r, const std::string& source,
   std::vector<std::string> values;
   for (std::size_t k = 0; k < n; ++k) {
     if (integral)
-      values.push_back(Json(jf.get<long long>() + static_cast<long long>(k) * js.get<long long>())
-                           .dump());
+      values.push_back(
+          Json(jf.get<long long>() + static_cast<long long>(k) * js.get<long long>()).dump());
     else
       values.push_back(Json(round_significant(from + static_cast<double>(k) * step)).dump());
   }
@@ -232,8 +229,7 @@ std::string variant_job_text(const Sweep& sweep, const SweepVariant& variant) {
 
 Job variant_job(const Sweep& sweep, const SweepVariant& variant) {
   const std::string source = sweep.base_job.string() + " [variant " + variant.id + "]";
-  const std::string text =
-      apply_overrides(sweep.base_text, variant.overrides, source);
+  const std::string text = apply_overrides(sweep.base_text, variant.overrides, source);
   return parse_job(text, source, sweep.base_job.parent_path());
 }
 
@@ -241,8 +237,9 @@ Sweep load_sweep(const std::filesystem::path& path, const SweepParseOptions& opt
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (!ec && size > options.max_bytes)
-    throw InputError(path.string(), "", "the sweep file is larger than " +
-                                            std::to_string(options.max_bytes) + " bytes");
+    throw InputError(
+        path.string(), "",
+        "the sweep file is larger than " + std::to_string(options.max_bytes) + " bytes");
   const std::string text = read_file(path);
   return parse_sweep(text, path.string(), path.parent_path(), options);
 }
@@ -266,8 +263,8 @@ Sweep parse_sweep(std::string_view text, const std::string& source,
   if (!version.is_number_integer() || version.get<long long>() != 1)
     throw InputError(source, "version", "must be 1, got " + version.dump());
   if (root.contains("description") && !root["description"].is_string())
-    throw InputError(source, "description", "expected a string, got " +
-                                                type_name(root["description"]));
+    throw InputError(source, "description",
+                     "expected a string, got " + type_name(root["description"]));
 
   const Json& base = require(root, "base_job", source, "");
   if (!base.is_string() || base.get<std::string>().empty())
@@ -281,8 +278,8 @@ Sweep parse_sweep(std::string_view text, const std::string& source,
 
   if (root.contains("previews")) {
     if (!root["previews"].is_boolean())
-      throw InputError(source, "previews", "expected true or false, got " +
-                                               type_name(root["previews"]));
+      throw InputError(source, "previews",
+                       "expected true or false, got " + type_name(root["previews"]));
     sweep.previews = root["previews"].get<bool>();
   }
 
@@ -310,8 +307,8 @@ Sweep parse_sweep(std::string_view text, const std::string& source,
       const std::string ap = "axes[" + std::to_string(a) + "]";
       const Json& axis = axes[a];
       if (!axis.is_object())
-        throw InputError(source, ap, "expected an object {path, values | range}, got " +
-                                         type_name(axis));
+        throw InputError(source, ap,
+                         "expected an object {path, values | range}, got " + type_name(axis));
       check_keys(axis, {"path", "values", "range"}, source, ap);
       const Json& path = require(axis, "path", source, ap);
       if (!path.is_string()) throw InputError(source, ap + ".path", "expected a string");
@@ -340,8 +337,9 @@ Sweep parse_sweep(std::string_view text, const std::string& source,
       }
       total *= static_cast<double>(out.values_json.size());
       if (total > static_cast<double>(options.max_variants))
-        throw InputError(source, "axes", "the product gives more than " +
-                                             std::to_string(options.max_variants) + " variants");
+        throw InputError(
+            source, "axes",
+            "the product gives more than " + std::to_string(options.max_variants) + " variants");
       probes.push_back({{out.path, out.values_json.front()}, ap + ".path"});
       sweep.axes.push_back(std::move(out));
     }
@@ -366,15 +364,15 @@ Sweep parse_sweep(std::string_view text, const std::string& source,
     if (!variants.is_array() || variants.empty())
       throw InputError(source, "variants", "expected a non-empty array of objects");
     if (variants.size() > options.max_variants)
-      throw InputError(source, "variants", "more than " + std::to_string(options.max_variants) +
-                                               " variants");
+      throw InputError(source, "variants",
+                       "more than " + std::to_string(options.max_variants) + " variants");
     sweep.variants.resize(variants.size());
     for (std::size_t i = 0; i < variants.size(); ++i) {
       const std::string vp = "variants[" + std::to_string(i) + "]";
       const Json& obj = variants[i];
       if (!obj.is_object())
-        throw InputError(source, vp, "expected an object {\"json.path\": value, ...}, got " +
-                                         type_name(obj));
+        throw InputError(source, vp,
+                         "expected an object {\"json.path\": value, ...}, got " + type_name(obj));
       SweepVariant& v = sweep.variants[i];
       v.index = i;
       for (auto it = obj.begin(); it != obj.end(); ++it) {
@@ -391,11 +389,11 @@ Sweep parse_sweep(std::string_view text, const std::string& source,
     v.id = variant_id(v.overrides);
     auto [it, fresh] = ids.emplace(v.id, v.index);
     if (!fresh)
-      throw InputError(source, sweep.mode == SweepMode::List
-                                   ? "variants[" + std::to_string(v.index) + "]"
-                                   : "axes",
-                       "variant " + std::to_string(v.index) + " has the same overrides as variant " +
-                           std::to_string(it->second) + " (id " + v.id + ")");
+      throw InputError(
+          source,
+          sweep.mode == SweepMode::List ? "variants[" + std::to_string(v.index) + "]" : "axes",
+          "variant " + std::to_string(v.index) + " has the same overrides as variant " +
+              std::to_string(it->second) + " (id " + v.id + ")");
   }
 
   // Every path must fit the base job's structure (values are checked per variant by parse_job).

@@ -48,8 +48,8 @@ struct Sweep {
   std::filesystem::path base_job;  ///< resolved against the sweep file's folder
   std::string base_text;           ///< the base job file's text
   SweepMode mode = SweepMode::Product;
-  std::vector<SweepAxis> axes;     ///< product mode
-  bool previews = true;            ///< write previews/*.png for every variant
+  std::vector<SweepAxis> axes;  ///< product mode
+  bool previews = true;         ///< write previews/*.png for every variant
   std::vector<SweepVariant> variants;
 };
 

@@ -116,8 +116,8 @@ void run(const BatchArgs& args, Context& ctx) {
     std::string out = "vgrade batch: " + std::to_string(r.records.size()) + " variants";
     if (options.shard.count > 1)
       out += " (shard " + std::to_string(options.shard.index) + "/" +
-             std::to_string(options.shard.count) + " of " +
-             std::to_string(sweep.variants.size()) + ")";
+             std::to_string(options.shard.count) + " of " + std::to_string(sweep.variants.size()) +
+             ")";
     out += ": " + std::to_string(r.ok) + " ok, " + std::to_string(r.failed) + " failed, " +
            std::to_string(r.skipped) + " skipped in " + seconds_text(r.elapsed_s) + "\n";
     if (options.use_cache)

@@ -1,14 +1,12 @@
 // Batch runs of a sweep: outputs per variant, manifest, resume, failures, shards and merge,
 // parallel + shared work byte-identical to serial without sharing.
 #include <catch2/catch.hpp>
-
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -45,7 +43,8 @@ nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(io::r
 std::map<std::string, std::string> tree(const fs::path& dir) {
   std::map<std::string, std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) out[fs::relative(e.path(), dir).generic_string()] = io::read_file(e.path());
+    if (e.is_regular_file())
+      out[fs::relative(e.path(), dir).generic_string()] = io::read_file(e.path());
   return out;
 }
 
@@ -138,8 +137,9 @@ TEST_CASE("the input hash covers the job text and the mesh bytes", "[batch]") {
 TEST_CASE("a failing variant is recorded and the others still run", "[batch]") {
   const fs::path dir = test::scratch_dir("batch_fail");
   const std::string base = test::source_path("examples/graded-power/job.json").string();
-  const io::Sweep sweep = write_and_load(dir, R"({"version": 1, "base_job": ")" + base +
-      R"(", "mode": "list", "previews": false, "variants": [
+  const io::Sweep sweep =
+      write_and_load(dir, R"({"version": 1, "base_job": ")" + base +
+                              R"(", "mode": "list", "previews": false, "variants": [
         {"fields.voxel_mm": 0.5, "process.layer_height_mm": 2.0},
         {"fields.voxel_mm": 0.5, "process.layer_height_mm": 2.0, "parts[0].transform.scale": 0},
         {"fields.voxel_mm": 0.5, "process.layer_height_mm": 2.5}]})");
@@ -159,13 +159,13 @@ TEST_CASE("a failing variant is recorded and the others still run", "[batch]") {
   CHECK(m["variants"][2]["status"] == "ok");
 
   // The CLI: exit 1 when a variant failed, 2 for a bad sweep file.
-  const auto run = test::run_vgrade("batch " + (dir / "sweep.json").string() + " -o " +
-                                    (dir / "cli").string());
+  const auto run =
+      test::run_vgrade("batch " + (dir / "sweep.json").string() + " -o " + (dir / "cli").string());
   CHECK(run.exit_code == 1);
   io::write_file_atomically(dir / "bad.json", R"({"version": 1, "base_job": ")" + base +
                                                   R"(", "mode": "list", "variantz": []})");
-  const auto bad = test::run_vgrade("batch " + (dir / "bad.json").string() + " -o " +
-                                    (dir / "cli2").string());
+  const auto bad =
+      test::run_vgrade("batch " + (dir / "bad.json").string() + " -o " + (dir / "cli2").string());
   CHECK(bad.exit_code == 2);
   CHECK(bad.output.find("variantz") != std::string::npos);
 }
@@ -220,8 +220,8 @@ TEST_CASE("shards partition the sweep; merge joins them and reports missing ones
 
 TEST_CASE("parallel variants with shared work give the bytes of serial unshared runs", "[batch]") {
   const fs::path dir = test::scratch_dir("batch_bytes");
-  const io::Sweep sweep = write_and_load(
-      dir, cube_sweep(R"(, {"path": "process.lead_mm", "values": [0.0, 1.0]})"));
+  const io::Sweep sweep =
+      write_and_load(dir, cube_sweep(R"(, {"path": "process.lead_mm", "values": [0.0, 1.0]})"));
   REQUIRE(sweep.variants.size() == 12);
   io::BatchOptions par = options_for(dir / "par");
   io::BatchOptions ser = options_for(dir / "ser");

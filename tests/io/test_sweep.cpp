@@ -1,6 +1,5 @@
 // Sweep files: parsing and validation, product / list expansion, ids, overrides → typed jobs.
 #include <catch2/catch.hpp>
-
 #include <set>
 #include <string>
 
@@ -123,8 +122,9 @@ TEST_CASE("list sweeps: one variant per object; duplicates are refused", "[sweep
 
 TEST_CASE("bad sweep files name the JSON path", "[sweep]") {
   const std::string head = R"({"version": 1, "base_job": "job.json", "mode": "product", )";
-  CHECK(error_field(head + R"("axes": [{"path": "process.lead_mm", "values": [1]}], "extra": 1})") ==
-        "extra");
+  CHECK(
+      error_field(head + R"("axes": [{"path": "process.lead_mm", "values": [1]}], "extra": 1})") ==
+      "extra");
   CHECK(error_field(head + R"("axes": [{"path": "process.lead_mm", "value": [1]}]})") ==
         "axes[0].value");
   CHECK(error_field(head + R"("axes": [{"path": "process..lead_mm", "values": [1]}]})") ==
@@ -134,25 +134,37 @@ TEST_CASE("bad sweep files name the JSON path", "[sweep]") {
   CHECK(error_field(head + R"("axes": [{"path": "name[0]", "values": [1]}]})") == "axes[0].path");
   CHECK(error_field(head + R"("axes": [{"path": "process.lead_mm", "values": [1, 1]}]})") ==
         "axes[0].values[1]");
-  CHECK(error_field(head + R"("axes": [{"path": "process.lead_mm", "range": {"from": 0, "to": 1, "step": 0}}]})") ==
-        "axes[0].range.step");
-  CHECK(error_field(head + R"("axes": [{"path": "process.lead_mm", "range": {"from": 0, "to": 1}}]})") ==
+  CHECK(
+      error_field(
+          head +
+          R"("axes": [{"path": "process.lead_mm", "range": {"from": 0, "to": 1, "step": 0}}]})") ==
+      "axes[0].range.step");
+  CHECK(error_field(head +
+                    R"("axes": [{"path": "process.lead_mm", "range": {"from": 0, "to": 1}}]})") ==
         "axes[0].range");
-  CHECK(error_field(head + R"("axes": [{"path": "process.lead_mm", "values": [1], "range": {"from": 0, "to": 1, "step": 1}}]})") ==
-        "axes[0]");
+  CHECK(
+      error_field(
+          head +
+          R"("axes": [{"path": "process.lead_mm", "values": [1], "range": {"from": 0, "to": 1, "step": 1}}]})") ==
+      "axes[0]");
   CHECK(error_field(head + R"("axes": []})") == "axes");
-  CHECK(error_field(R"({"version": 2, "base_job": "job.json", "mode": "list", "variants": [{}]})") ==
-        "version");
-  CHECK(error_field(R"({"version": 1, "base_job": "nope.json", "mode": "list", "variants": [{}]})") ==
-        "base_job");
+  CHECK(
+      error_field(R"({"version": 2, "base_job": "job.json", "mode": "list", "variants": [{}]})") ==
+      "version");
+  CHECK(
+      error_field(R"({"version": 1, "base_job": "nope.json", "mode": "list", "variants": [{}]})") ==
+      "base_job");
   CHECK(error_field(R"({"version": 1, "base_job": "job.json", "mode": "zip", "variants": [{}]})") ==
         "mode");
   // Too many variants.
   io::SweepParseOptions small;
   small.max_variants = 10;
-  CHECK_THROWS_AS(io::parse_sweep(head + R"("axes": [{"path": "process.lead_mm", "range": {"from": 0, "to": 1, "step": 0.01}}]})",
-                                  "sweep.json", cube_folder(), small),
-                  InputError);
+  CHECK_THROWS_AS(
+      io::parse_sweep(
+          head +
+              R"("axes": [{"path": "process.lead_mm", "range": {"from": 0, "to": 1, "step": 0.01}}]})",
+          "sweep.json", cube_folder(), small),
+      InputError);
 }
 
 TEST_CASE("overrides reach the typed job; an invalid value fails only that variant", "[sweep]") {
