@@ -347,13 +347,13 @@ std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
   return k;
 }
 
+/// Warnings without the file name (the caller prefixes the path as the job spells it).
 LoadedMesh read_and_check_mesh(const std::filesystem::path& path) {
   LoadedMesh m;
   MeshReadReport rr;
   m.mesh = read_mesh(path, &rr);
-  for (const std::string& w : rr.warnings) m.warnings.push_back(path.string() + ": " + w);
-  for (const std::string& w : describe_problems(analyze_mesh(m.mesh)))
-    m.warnings.push_back(path.string() + ": " + w);
+  m.warnings = rr.warnings;
+  for (const std::string& w : describe_problems(analyze_mesh(m.mesh))) m.warnings.push_back(w);
   return m;
 }
 
@@ -385,7 +385,8 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
       mesh_warnings = std::move(m.warnings);
     }
     if (warnings)
-      for (const std::string& w : mesh_warnings) warnings->push_back(w);
+      for (const std::string& w : mesh_warnings)
+        warnings->push_back(job.parts[i].mesh.string() + ": " + w);
   }
   Placer placer(job, std::move(meshes), warnings);
   std::vector<PlacedPart> parts = placer.run();
