@@ -272,3 +272,22 @@ TEST_CASE("vgrade batch: Slurm array variables pick the shard; --merge joins", "
   CHECK(full.exit_code == 0);
   CHECK(read_json(dir / "out" / "manifest.json")["variants"].size() == 6);
 }
+
+TEST_CASE("leftovers of an interrupted run are replaced, never taken as done", "[batch]") {
+  const fs::path dir = test::scratch_dir("batch_interrupted");
+  const io::Sweep sweep = write_and_load(dir, cube_sweep());
+  const fs::path out = dir / "out";
+  const std::string id = sweep.variants[0].id;
+  // A temporary folder from a killed run, and a final folder whose hash was never written.
+  fs::create_directories(out / (".tmp-" + id) / "previews");
+  io::write_file_atomically(out / (".tmp-" + id) / "graded-power.gcode", "half");
+  const std::string id2 = sweep.variants[2].id;
+  fs::create_directories(out / id2);
+  io::write_file_atomically(out / id2 / "report.json", "{}");
+  const io::BatchResult r = io::run_batch(sweep, options_for(out));
+  CHECK(r.ok == 6);
+  CHECK_FALSE(fs::exists(out / (".tmp-" + id)));
+  CHECK(io::read_file(out / id / "graded-power.gcode") != "half");
+  CHECK(io::read_file(out / id2 / "report.json") != "{}");
+  CHECK(fs::is_regular_file(out / id2 / ".input-hash"));
+}
