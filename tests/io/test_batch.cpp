@@ -240,6 +240,17 @@ TEST_CASE("parallel variants with shared work give the bytes of serial unshared 
     CHECK(a == b);
     distinct_gcode.insert(a.at("graded-power.gcode"));
   }
+  // And the same as running one variant alone as a plain job.
+  for (std::size_t i : {std::size_t{0}, std::size_t{7}}) {
+    const io::SweepVariant& v = sweep.variants[i];
+    io::RunOptions ro;
+    ro.output_dir = dir / ("alone_" + v.id);
+    ro.previews = false;
+    io::run_job(io::variant_job(sweep, v), ro);
+    auto batch_files = tree(dir / "par" / v.id);
+    batch_files.erase(".input-hash");
+    CHECK(tree(ro.output_dir) == batch_files);
+  }
   // lead_mm and the ramp start both change the G-code: all 12 differ.
   CHECK(distinct_gcode.size() == 12);
 }
