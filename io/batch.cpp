@@ -60,8 +60,11 @@ std::vector<fs::path> referenced_files(const Job& job) {
   return files;
 }
 
-std::string input_hash_with(const std::string& job_text, const Job& job, FileHashes* cache) {
+std::string input_hash_with(const std::string& job_text, const Job& job, const std::string& salt,
+                            FileHashes* cache) {
   std::uint64_t h = fnv1a64("vgrade batch input v1\n");
+  h = fnv1a64(salt, h);
+  h = fnv1a64("\n", h);
   h = fnv1a64(job_text, h);
   for (const fs::path& f : referenced_files(job)) {
     h = fnv1a64("\nfile ", h);
@@ -137,7 +140,7 @@ VariantRecord run_variant(const Sweep& sweep, const SweepVariant& variant,
     const std::string source = sweep.base_job.string() + " [variant " + variant.id + "]";
     const std::string text = apply_overrides(sweep.base_text, variant.overrides, source);
     const Job job = parse_job(text, source, sweep.base_job.parent_path());
-    rec.input_hash = input_hash_with(text, job, hashes);
+    rec.input_hash = input_hash_with(text, job, options.hash_salt, hashes);
 
     const std::string stored = read_small(final_dir / ".input-hash");
     if (!stored.empty() && stored == rec.input_hash + "\n" &&
@@ -231,8 +234,9 @@ std::string manifest_name(const Shard& shard) {
          ".json";
 }
 
-std::string variant_input_hash(const std::string& job_text, const Job& job) {
-  return input_hash_with(job_text, job, nullptr);
+std::string variant_input_hash(const std::string& job_text, const Job& job,
+                               const std::string& salt) {
+  return input_hash_with(job_text, job, salt, nullptr);
 }
 
 BatchResult run_batch(const Sweep& sweep, const BatchOptions& options) {

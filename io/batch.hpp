@@ -67,6 +67,8 @@ struct BatchOptions {
   Shard shard;
   bool use_cache = true;  ///< share meshes and field sets between variants
   bool parallel = true;   ///< run variants concurrently (else one after another)
+  /// Mixed into every input hash, e.g. "vgrade 0.3.0": a different build reruns every variant.
+  std::string hash_salt;
   std::function<void(const BatchProgress&)> progress;
 };
 
@@ -82,9 +84,10 @@ struct BatchResult {
 /// an unusable output folder; variant errors are recorded.
 BatchResult run_batch(const Sweep& sweep, const BatchOptions& options);
 
-/// The variant's input hash: 64-bit FNV-1a over the job text and, for every part mesh and
-/// every image or volume file the job reads, its path and bytes.
-std::string variant_input_hash(const std::string& job_text, const Job& job);
+/// The variant's input hash: 64-bit FNV-1a over `salt`, the job text and, for every part mesh
+/// and every image or volume file the job reads, its path and bytes.
+std::string variant_input_hash(const std::string& job_text, const Job& job,
+                               const std::string& salt = "");
 
 /// "manifest.json" for a single shard, else "manifest.shard-I-of-N.json".
 std::string manifest_name(const Shard& shard);

@@ -90,6 +90,7 @@ void run(const BatchArgs& args, Context& ctx) {
   }
   options.use_cache = !args.no_cache;
   options.parallel = !args.serial;
+  options.hash_salt = std::string("vgrade ") + VGRADE_VERSION;
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   if (args.progress || tty) {
     options.progress = [tty](const io::BatchProgress& p) {

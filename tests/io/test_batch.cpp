@@ -127,6 +127,7 @@ TEST_CASE("the input hash covers the job text and the mesh bytes", "[batch]") {
   const std::string h1 = io::variant_input_hash(text, job);
   CHECK(h1 == io::variant_input_hash(text, job));
   CHECK(h1 != io::variant_input_hash(text + " ", job));
+  CHECK(h1 != io::variant_input_hash(text, job, "vgrade 9.9.9"));
   {
     std::ofstream f(dir / "cube.obj", std::ios::app);
     f << "# touched\n";
