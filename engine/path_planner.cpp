@@ -22,7 +22,8 @@ struct IslandGeometry {
 
 struct LayerGeometry {
   std::vector<IslandGeometry> islands;
-  ExPolygons infill_area;  // all islands' infill areas (disjoint)
+  ExPolygons infill_area;          // all islands' infill areas (disjoint)
+  const ExPolygons* cross_section = nullptr;  // the layer's sliced polygons (in the stack)
 };
 
 double point_line_distance(Vec2 p, Vec2 a, Vec2 b) {
@@ -90,6 +91,7 @@ ExPolygons simplified(const ExPolygon& island, double tol) {
 
 LayerGeometry plan_geometry(const Layer& layer, const RegionSettings& s) {
   LayerGeometry g;
+  g.cross_section = &layer.polygons;
   PerimeterOptions po;
   po.bead_width_mm = s.bead_width_mm;
   po.perimeters = s.perimeters;
@@ -193,10 +195,13 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
   std::vector<const ExPolygons*> above, below;
   const auto top = static_cast<std::size_t>(s.top_solid_layers);
   const auto bottom = static_cast<std::size_t>(s.bottom_solid_layers);
+  // A layer needs skin where a neighbour within the solid-layer count has no material: compare
+  // with the neighbours' whole cross-sections, not their (inset) infill areas, or a sloped wall
+  // leaves a strip of skin along every perimeter.
   for (std::size_t k = 1; k <= top && li + k < n_layers; ++k)
-    above.push_back(&geometry[li + k].infill_area);
+    above.push_back(geometry[li + k].cross_section);
   for (std::size_t k = 1; k <= bottom && k <= li; ++k)
-    below.push_back(&geometry[li - k].infill_area);
+    below.push_back(geometry[li - k].cross_section);
   const bool above_complete = li + top < n_layers;
   const bool below_complete = li >= bottom;
 
@@ -256,6 +261,15 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
     const ExPolygons& infill = ig.perimeters.infill_area;
     if (infill.empty()) continue;
     ExPolygons skin = skin_area(infill, above, above_complete, below, below_complete);
+    // Skin narrower than a bead cannot be rastered and is carried by the perimeters next to it
+    // (a morphological opening by half a bead, clipped back to the infill area).
+    if (!skin.empty()) {
+      OffsetOptions round;
+      round.join = JoinStyle::Round;
+      skin = intersection_ex(
+          offset_ex(offset_ex(skin, -0.5 * s.bead_width_mm, round), 0.5 * s.bead_width_mm, round),
+          infill);
+    }
     std::erase_if(skin, [&](const ExPolygon& p) { return area(p) < s.min_area_mm2; });
 
     // Skin and sparse infill of one piece of the infill area, with a density and angle.
