@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <future>
 #include <map>
 #include <mutex>
@@ -202,10 +203,14 @@ struct JobCache::Impl {
   mutable std::mutex mutex;
   std::map<std::string, std::shared_future<std::shared_ptr<const LoadedMesh>>> meshes;
   std::map<std::string, std::shared_future<std::shared_ptr<const fields::FieldSet>>> field_sets;
+  std::deque<std::string> field_set_order;  // insertion order, for dropping the oldest
+  std::size_t max_field_sets = 16;
   Stats stats;
 };
 
-JobCache::JobCache() : impl_(std::make_unique<Impl>()) {}
+JobCache::JobCache(std::size_t max_field_sets) : impl_(std::make_unique<Impl>()) {
+  impl_->max_field_sets = std::max<std::size_t>(1, max_field_sets);
+}
 JobCache::~JobCache() = default;
 
 JobCache::Stats JobCache::stats() const {
@@ -218,10 +223,13 @@ namespace {
 /// The entry `key` of `map`, built by `build()` on first use. The first caller builds it
 /// outside the lock (isolated, so the building thread does not pick up another job's task that
 /// could wait for this very entry); later callers wait for the same result or exception.
+/// With `order`, at most `max_entries` entries are kept: the oldest is dropped (callers that
+/// already hold its future or value are unaffected; a later caller builds it again).
 template <typename T, typename Build>
 std::shared_ptr<const T> cached(
     std::mutex& mutex, std::map<std::string, std::shared_future<std::shared_ptr<const T>>>& map,
-    const std::string& key, std::size_t& hits, std::size_t& builds, Build&& build) {
+    const std::string& key, std::size_t& hits, std::size_t& builds, Build&& build,
+    std::deque<std::string>* order = nullptr, std::size_t max_entries = 0) {
   std::promise<std::shared_ptr<const T>> promise;
   std::shared_future<std::shared_ptr<const T>> future;
   {
@@ -234,6 +242,13 @@ std::shared_ptr<const T> cached(
       ++builds;
       map.emplace(key, promise.get_future().share());
       future = {};
+      if (order) {
+        order->push_back(key);
+        while (order->size() > max_entries) {
+          map.erase(order->front());
+          order->pop_front();
+        }
+      }
     }
   }
   if (future.valid()) return future.get();
@@ -481,7 +496,7 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
       field_set = cached<fields::FieldSet>(c.mutex, c.field_sets,
                                            field_set_key(job, parts, build.name),
                                            c.stats.field_set_hits, c.stats.field_set_builds,
-                                           build_fields);
+                                           build_fields, &c.field_set_order, c.max_field_sets);
     } else {
       field_set = build_fields();
     }

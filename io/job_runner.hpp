@@ -75,7 +75,9 @@ struct JobResult {
 /// settings, the build part's name and the bytes of every placed part) shared between jobs,
 /// e.g. the variants of a batch. Thread-safe: concurrent compute_job calls may share one cache;
 /// a second caller asking for an entry being built waits for it. Entries live as long as the
-/// cache; a failed build is remembered and rethrown. Results are the same as without a cache.
+/// cache, except that at most `max_field_sets` field sets are kept (the oldest is dropped first;
+/// jobs still using it keep their copy). A failed build is remembered and rethrown. Results are
+/// the same as without a cache.
 class JobCache {
  public:
   struct Stats {
@@ -84,7 +86,7 @@ class JobCache {
   };
   struct Impl;
 
-  JobCache();
+  explicit JobCache(std::size_t max_field_sets = 16);
   ~JobCache();
   JobCache(const JobCache&) = delete;
   JobCache& operator=(const JobCache&) = delete;
