@@ -254,7 +254,7 @@ BatchResult run_batch(const Sweep& sweep, const BatchOptions& options) {
 
   BatchResult result;
   result.records.resize(mine.size());
-  JobCache cache;
+  JobCache cache(options.max_cached_field_sets);
   FileHashes hashes;
   std::mutex progress_mutex;
   std::size_t done = 0, failed = 0, skipped = 0;

@@ -65,8 +65,9 @@ Shard parse_shard(std::string_view text, const std::string& source = "--shard");
 struct BatchOptions {
   std::filesystem::path output_dir;  ///< created if missing
   Shard shard;
-  bool use_cache = true;  ///< share meshes and field sets between variants
-  bool parallel = true;   ///< run variants concurrently (else one after another)
+  bool use_cache = true;                   ///< share meshes and field sets between variants
+  std::size_t max_cached_field_sets = 16;  ///< memory bound of the sharing (oldest dropped)
+  bool parallel = true;                    ///< run variants concurrently (else one after another)
   /// Mixed into every input hash, e.g. "vgrade 0.3.0": a different build reruns every variant.
   std::string hash_salt;
   std::function<void(const BatchProgress&)> progress;

@@ -241,6 +241,15 @@ TEST_CASE("parallel variants with shared work give the bytes of serial unshared 
     CHECK(a == b);
     distinct_gcode.insert(a.at("graded-power.gcode"));
   }
+  // A cache that keeps one field set only: serial order a a b b c c a a b b c c rebuilds 6.
+  io::BatchOptions tiny = options_for(dir / "tiny");
+  tiny.parallel = false;
+  tiny.max_cached_field_sets = 1;
+  const io::BatchResult rt = io::run_batch(sweep, tiny);
+  CHECK(rt.cache.field_set_builds == 6);
+  CHECK(rt.cache.field_set_hits == 6);
+  for (const io::SweepVariant& v : sweep.variants)
+    CHECK(tree(dir / "tiny" / v.id) == tree(dir / "ser" / v.id));
   // And the same as running one variant alone as a plain job.
   for (std::size_t i : {std::size_t{0}, std::size_t{7}}) {
     const io::SweepVariant& v = sweep.variants[i];
