@@ -625,8 +625,30 @@ struct PlyHeader {
   std::size_t body_offset = 0;
 };
 
+bool is_ply_type(std::string_view t) {
+  for (const char* known : {"char", "uchar", "short", "ushort", "int", "uint", "float", "double",
+                            "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32",
+                            "float64"})
+    if (t == known) return true;
+  return false;
+}
+
+bool is_whole_number(std::string_view t, double* value = nullptr) {
+  double v = 0.0;
+  const auto res = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (value) *value = v;
+  return !t.empty() && res.ec == std::errc{} && res.ptr == t.data() + t.size();
+}
+
 PlyHeader parse_ply_header(const std::string& file, std::string_view data) {
   PlyHeader header;
+  bool have_format = false;
+  // OpenMesh's header parser loops without end on some malformed headers (an unparsable
+  // version, stray words), so only headers of the documented grammar reach it.
+  auto bad_line = [&file](std::size_t line_number, const std::string& why) {
+    return InputError(file, "line " + std::to_string(line_number), "malformed PLY header: " + why);
+  };
+  std::size_t line_number = 0;
   LineReader lines(data, false);
   if (!lines.next() || lines.token() != "ply")
     throw InputError(file, "line 1", "not a PLY file (no 'ply' magic)");
@@ -646,12 +668,36 @@ PlyHeader parse_ply_header(const std::string& file, std::string_view data) {
     }
     LineReader line(data.substr(line_start, end - line_start), false);
     line.next();
+    ++line_number;
+    if (line_start == 0) continue;  // the "ply" magic, checked above
     const std::string_view key = line.token();
+    if (key.empty() || key == "comment" || key == "obj_info") continue;
     if (key == "format") {
-      header.ascii = line.token() == "ascii";
+      const std::string_view kind = line.token();
+      if (have_format || (kind != "ascii" && kind != "binary_little_endian" &&
+                          kind != "binary_big_endian") ||
+          !is_whole_number(line.token()) || !line.token().empty())
+        throw bad_line(line_number, "expected one 'format ascii|binary_little_endian|"
+                                    "binary_big_endian <version>' line");
+      have_format = true;
+      header.ascii = kind == "ascii";
+    } else if (key == "property") {
+      const std::string_view type = line.token();
+      bool ok = false;
+      if (type == "list") {
+        ok = is_ply_type(line.token()) && is_ply_type(line.token()) && !line.token().empty();
+      } else {
+        ok = is_ply_type(type) && !line.token().empty();
+      }
+      if (!ok || !line.token().empty())
+        throw bad_line(line_number, "expected 'property <type> <name>' or "
+                                    "'property list <type> <type> <name>'");
     } else if (key == "element") {
+      if (!have_format) throw bad_line(line_number, "'element' before 'format'");
       const std::string_view name = line.token();
       const std::string_view count = line.token();
+      if (!is_whole_number(count) || !line.token().empty())
+        throw bad_line(line_number, "expected 'element <name> <count>'");
       long long n = -1;
       std::from_chars(count.data(), count.data() + count.size(), n);
       if (n < 0)
@@ -660,8 +706,11 @@ PlyHeader parse_ply_header(const std::string& file, std::string_view data) {
       if (name == "vertex") header.vertices = n;
       if (name == "face") header.faces = n;
     } else if (key == "end_header") {
+      if (!have_format) throw bad_line(line_number, "no 'format' line");
       header.body_offset = offset;
       return header;
+    } else {
+      throw bad_line(line_number, "unknown keyword '" + std::string(key.substr(0, 32)) + "'");
     }
   }
 }

@@ -60,7 +60,7 @@ for t in "${targets[@]}"; do
     >"$log" 2>&1
   rc=$?
   set -e
-  runs=$(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}' | tail -1)
+  runs=$(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}' | tail -1 || true)
   found=$(find "$build/artifacts/$t" -name 'crash-*' -o -name 'leak-*' -o -name 'timeout-*' \
             -o -name 'oom-*' | wc -l)
   summary+=("$t: ${runs:-?} executions, exit $rc, $found artifact(s) in $build/artifacts/$t")
