@@ -45,6 +45,39 @@ std::string part_field(std::size_t i, const std::string& key = "") {
   return f;
 }
 
+/// Errors raised deep inside (the slicer names CLI options, fields name JSON-like paths without
+/// a file, the mesh reader names the mesh) are re-attributed to the job file and the job key the
+/// user has to change. Runs `f` and rethrows with `job.source` and the mapped field.
+template <typename F>
+auto attributed(const Job& job, const std::string& fallback_field, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const InputError& e) {
+    static const std::pair<const char*, const char*> kFieldNames[] = {
+        {"--layer-height", "process.layer_height_mm"},
+        {"--first-layer-height", "process.first_layer_height_mm"},
+        {"--direction", "process.slicing_direction"},
+        {"--close-gap", "process"},
+        {"sdf.voxel_mm", "fields.voxel_mm"}};
+    const std::string src = job.source.string();
+    if (e.source() == src) throw;
+    std::string field = e.field();
+    for (const auto& [from, to] : kFieldNames)
+      if (field == from) field = to;
+    if (field.empty() || (field.rfind("channels", 0) != 0 && field.rfind("process", 0) != 0 &&
+                          field.rfind("fields", 0) != 0 && field.rfind("parts", 0) != 0)) {
+      // Not a job key (a mesh file's line, a triangle): keep it in the message.
+      const std::string where = e.source().empty() ? e.field()
+                                : e.field().empty() ? e.source()
+                                                    : e.source() + ": " + e.field();
+      throw InputError(src, fallback_field, (where.empty() ? "" : where + ": ") + e.message());
+    }
+    if (!e.source().empty() && field.rfind("channels", 0) != 0)
+      throw InputError(src, field, e.source() + ": " + e.message());
+    throw InputError(src, field, e.message());
+  }
+}
+
 bool boxes_overlap(const BBox3& a, const BBox3& b) {
   return !(a.empty() || b.empty() || a.max.x < b.min.x || b.max.x < a.min.x ||
            a.max.y < b.min.y || b.max.y < a.min.y || a.max.z < b.min.z || b.max.z < a.min.z);
@@ -390,12 +423,14 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
       const auto loaded = cached<LoadedMesh>(
           c.mutex, c.meshes, mesh_key(job.parts[i].mesh), c.stats.mesh_hits, c.stats.mesh_loads,
           [&] {
-            return std::make_shared<const LoadedMesh>(read_and_check_mesh(job.parts[i].mesh));
+            return std::make_shared<const LoadedMesh>(attributed(
+                job, part_field(i, "mesh"), [&] { return read_and_check_mesh(job.parts[i].mesh); }));
           });
       meshes[i] = loaded->mesh;
       mesh_warnings = loaded->warnings;
     } else {
-      LoadedMesh m = read_and_check_mesh(job.parts[i].mesh);
+      LoadedMesh m = attributed(job, part_field(i, "mesh"),
+                                [&] { return read_and_check_mesh(job.parts[i].mesh); });
       meshes[i] = std::move(m.mesh);
       mesh_warnings = std::move(m.warnings);
     }
@@ -437,7 +472,7 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
   slice.layers.layer_height_mm = job.process.layer_height_mm;
   slice.layers.first_layer_height_mm = job.process.first_layer_height_mm;
   slice.direction = job.process.slicing_direction;
-  result.stack = slice_mesh(build.mesh, slice, progress);
+  result.stack = attributed(job, "process", [&] { return slice_mesh(build.mesh, slice, progress); });
   const LayerStack& stack = result.stack;
   if (stack.layers.empty())
     throw InputError(job.source.string(), part_field(build_index, "mesh"),
@@ -488,8 +523,9 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
     auto build_fields = [&] {
       std::map<std::string, const TriangleMesh*> meshes;
       for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
-      return std::make_shared<const fields::FieldSet>(
-          fields::build_field_set(job.channels, meshes, job.sdf, build.name, {}, progress));
+      return std::make_shared<const fields::FieldSet>(attributed(job, "channels", [&] {
+        return fields::build_field_set(job.channels, meshes, job.sdf, build.name, {}, progress);
+      }));
     };
     if (cache) {
       JobCache::Impl& c = cache->impl();
@@ -511,6 +547,8 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
       gc.schema_index = static_cast<std::size_t>(schema.index_of(job.channels[c].name));
       gc.tolerance = job.channels[c].tolerance;
       gc.lead_mm = job.process.lead_mm;
+      gc.latency_s = job.process.latency_s;
+      gc.ramp_mm = job.process.setpoint_ramp_mm;
       go.channels.push_back(gc);
       map.push_back(*field_set->find_channel(job.channels[c].name));
     }

@@ -235,8 +235,8 @@ TEST_CASE("a voxel budget overrun fails fast and says what to change",
 }
 
 // The gaps of README.md: errors found while running a job should name the job file and the
-// job's JSON path. Expected to fail until io/job_runner.cpp re-attributes them.
-TEST_CASE("run errors name the job file and its JSON field", "[tools][bad_inputs][!mayfail]") {
+// job's JSON path (io/job_runner.cpp re-attributes them).
+TEST_CASE("run errors name the job file and its JSON field", "[tools][bad_inputs]") {
   struct Case {
     const char* job;
     const char* field;
