@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -118,6 +119,15 @@ TriangleMesh make_torus(double R, double r, int nu, int nv, Vec3 c) {
       m.faces.push_back({idx(i, j), idx(i + 1, j + 1), idx(i, j + 1)});
     }
   return m;
+}
+
+Polygon rect(double x0, double y0, double x1, double y1) {
+  return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+}
+
+Polygon reversed(Polygon ring) {
+  std::reverse(ring.begin(), ring.end());
+  return ring;
 }
 
 double mesh_volume(const TriangleMesh& mesh) {

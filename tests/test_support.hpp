@@ -32,6 +32,10 @@ TriangleMesh make_sphere(double radius, int rings, int segments, Vec3 center = {
 /// Torus around +Z with major radius R and minor radius r.
 TriangleMesh make_torus(double major_radius, double minor_radius, int major_segments,
                         int minor_segments, Vec3 center = {});
+/// Axis-aligned rectangle [x0, x1] × [y0, y1], counter-clockwise.
+Polygon rect(double x0, double y0, double x1, double y1);
+/// The ring in the opposite orientation (a hole from a contour).
+Polygon reversed(Polygon ring);
 /// Exact volume of the polyhedral mesh (divergence theorem), mm³.
 double mesh_volume(const TriangleMesh& mesh);
 

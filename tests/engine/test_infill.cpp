@@ -8,17 +8,14 @@
 #include "engine/infill.hpp"
 #include "engine/skeleton.hpp"
 
+#include "test_support.hpp"
+
 using namespace vgrade;
 
 namespace {
 
-Polygon rect(double x0, double y0, double x1, double y1) {
-  return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
-}
-Polygon reversed(Polygon p) {
-  std::reverse(p.begin(), p.end());
-  return p;
-}
+using test::rect;
+using test::reversed;
 
 double total_length(const std::vector<Polyline>& lines) {
   double l = 0.0;

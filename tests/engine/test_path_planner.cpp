@@ -16,13 +16,8 @@ using namespace vgrade;
 
 namespace {
 
-Polygon rect(double x0, double y0, double x1, double y1) {
-  return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
-}
-Polygon reversed(Polygon p) {
-  std::reverse(p.begin(), p.end());
-  return p;
-}
+using test::rect;
+using test::reversed;
 
 LayerStack prism_stack(const ExPolygons& section, int layers, double height = 0.2) {
   LayerStack stack;

@@ -5,17 +5,14 @@
 
 #include "engine/perimeters.hpp"
 
+#include "test_support.hpp"
+
 using namespace vgrade;
 
 namespace {
 
-Polygon rect(double x0, double y0, double x1, double y1) {
-  return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
-}
-Polygon reversed(Polygon p) {
-  std::reverse(p.begin(), p.end());
-  return p;
-}
+using test::rect;
+using test::reversed;
 
 double segment_distance(Vec2 p, Vec2 a, Vec2 b) {
   const Vec2 ab = b - a;

@@ -6,17 +6,14 @@
 #include "engine/perimeters.hpp"
 #include "engine/skeleton.hpp"
 
+#include "test_support.hpp"
+
 using namespace vgrade;
 
 namespace {
 
-Polygon rect(double x0, double y0, double x1, double y1) {
-  return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
-}
-Polygon reversed(Polygon p) {
-  std::reverse(p.begin(), p.end());
-  return p;
-}
+using test::rect;
+using test::reversed;
 
 // Deposited area of beads: length × width per segment.
 double bead_area(const std::vector<SkeletonBead>& beads) {
