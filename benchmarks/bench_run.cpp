@@ -41,7 +41,7 @@ vgrade::io::Job benchy_leaf_and_ramp() {
   vgrade::io::Job job = load("emboss-benchy");
   vgrade::fields::ChannelSpec power;
   power.name = "power_w";
-  power.unit = "W";
+  power.unit = std::string{"W"};  // a literal assign trips GCC 12's false -Wrestrict
   power.nominal = 1000;
   power.tolerance = 10;
   vgrade::fields::RampField ramp;

@@ -28,4 +28,13 @@ inline std::string format_fixed(double value, int decimals) {
   return s;
 }
 
+/// `value` with up to `significant` significant digits, fixed or scientific as `%g` picks:
+/// for messages, where 1e30 reads better than thirty-one digits.
+inline std::string format_g(double value, int significant = 6) {
+  char buf[64];
+  const auto res =
+      std::to_chars(buf, buf + sizeof buf, value, std::chars_format::general, significant);
+  return std::string(buf, res.ptr);
+}
+
 }  // namespace vgrade

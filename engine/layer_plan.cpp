@@ -9,6 +9,9 @@
 namespace vgrade {
 namespace {
 
+/// Above this a "layer height that fits" is no advice: the part's size is what is wrong.
+constexpr double kMaxSensibleLayerMm = 10.0;
+
 void require_positive(double value, const char* field) {
   if (!std::isfinite(value) || value <= 0.0)
     throw InputError("", field,
@@ -33,11 +36,20 @@ std::vector<Layer> plan_layers(double z_min, double z_max, const LayerPlanOption
   const double extent = z_max - z_min;
   double count_d = 1.0;
   if (extent > h0 + kLayerSliverMm) count_d += std::ceil((extent - h0 - kLayerSliverMm) / h);
-  if (!(count_d <= static_cast<double>(options.max_layers)))
+  if (!(count_d <= static_cast<double>(options.max_layers))) {
+    // Say what to change: a layer height that fits, or, when even that would be absurd, that
+    // the part's height is the problem (wrong units or scale).
+    const double fitting_h = extent / static_cast<double>(options.max_layers);
+    const std::string advice =
+        fitting_h <= kMaxSensibleLayerMm
+            ? "a layer height of at least " + format_fixed(fitting_h, 6) + " mm fits"
+            : "the part is " + format_g(extent) +
+                  " mm tall along the slicing direction: check the mesh's units and scale";
     throw InputError("", "--layer-height",
-                     "would need " + format_fixed(count_d, 0) + " layers for an extent of " +
-                         format_fixed(extent, 3) + " mm (limit " +
-                         std::to_string(options.max_layers) + ")");
+                     "would need " + format_g(count_d) + " layers for an extent of " +
+                         format_g(extent) + " mm (limit " + std::to_string(options.max_layers) +
+                         "); " + advice);
+  }
   const auto count = static_cast<std::size_t>(count_d);
   layers.resize(count);
   for (std::size_t i = 0; i < count; ++i) {

@@ -39,9 +39,9 @@ namespace vgrade {
 
 /// What a settings region changes (unset = the build's value).
 struct SettingsOverrides {
-  std::optional<double> infill_density;    ///< sparse fill ratio in [0, 1]
-  std::optional<double> infill_angle_deg;  ///< sparse raster angle of even layers, degrees
-  std::optional<int> perimeters;           ///< extra loops around the region's piece, [0, 100]
+  std::optional<double> infill_density{};  ///< sparse fill ratio in [0, 1]
+  std::optional<double> infill_angle_deg{};///< sparse raster angle of even layers, degrees
+  std::optional<int> perimeters{};         ///< extra loops around the region's piece, [0, 100]
   bool infill = true;                      ///< false: no skin, no sparse infill, no loops inside
 };
 

@@ -540,17 +540,28 @@ std::uint64_t total_voxels(const std::map<std::string, MeshNeed>& needs, const S
   return sum;
 }
 
-}  // namespace
-
-FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
-                         const std::map<std::string, const TriangleMesh*>& meshes,
-                         const SdfSettings& settings, const std::string& build_part_name,
-                         const FieldSetOptions& options, const ProgressFn& progress) {
-  auto im = std::make_unique<FieldSet::Impl>();
+/// The first phase of build_field_set: every field compiled and checked, the meshes it needs
+/// with their band widths, and the voxel budget checked; no grid allocated yet.
+struct PreparedFields {
+  std::unique_ptr<FieldSet::Impl> im = std::make_unique<FieldSet::Impl>();
   std::map<std::string, MeshNeed> needs;
   // Parts referenced per channel, and per field, resolved to sdf indices once grids exist.
-  std::vector<std::vector<std::string>> field_parts(channels.size());
-  std::vector<std::vector<std::vector<std::string>>> expr_parts(channels.size());
+  std::vector<std::vector<std::string>> field_parts;
+  std::vector<std::vector<std::vector<std::string>>> expr_parts;
+  std::map<std::string, std::pair<double, double>> bands;
+};
+
+PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
+                              const std::map<std::string, const TriangleMesh*>& meshes,
+                              const SdfSettings& settings, const std::string& build_part_name,
+                              const FieldSetOptions& options) {
+  PreparedFields prep;
+  auto& im = prep.im;
+  auto& needs = prep.needs;
+  auto& field_parts = prep.field_parts;
+  auto& expr_parts = prep.expr_parts;
+  field_parts.resize(channels.size());
+  expr_parts.resize(channels.size());
 
   std::set<std::string> channel_names;
   for (std::size_t c = 0; c < channels.size(); ++c) {
@@ -610,7 +621,7 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
   const double h = settings.voxel_mm;
   if (!(h > 0.0)) throw InputError("", "sdf.voxel_mm", "must be positive");
   const bool widen = options.widen_bands;
-  std::map<std::string, std::pair<double, double>> bands;
+  auto& bands = prep.bands;
   for (const auto& [name, n] : needs) {
     bands[name] = band_voxels(n, settings, h, widen);
     const auto [ext, in] = bands[name];
@@ -642,6 +653,30 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
                          std::to_string(options.budget.max_voxels) + "; try voxel_mm " +
                          std::to_string(std::ceil(hi / mag) * mag) + " or larger");
   }
+  return prep;
+}
+
+}  // namespace
+
+void check_field_set(const std::vector<ChannelSpec>& channels,
+                     const std::map<std::string, const TriangleMesh*>& meshes,
+                     const SdfSettings& settings, const std::string& build_part_name,
+                     const FieldSetOptions& options, std::vector<std::string>* warnings) {
+  PreparedFields prep = prepare_fields(channels, meshes, settings, build_part_name, options);
+  if (warnings)
+    for (auto& w : prep.im->report.warnings) warnings->push_back(std::move(w));
+}
+
+FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
+                         const std::map<std::string, const TriangleMesh*>& meshes,
+                         const SdfSettings& settings, const std::string& build_part_name,
+                         const FieldSetOptions& options, const ProgressFn& progress) {
+  PreparedFields prep = prepare_fields(channels, meshes, settings, build_part_name, options);
+  auto& im = prep.im;
+  auto& needs = prep.needs;
+  auto& bands = prep.bands;
+  const auto& field_parts = prep.field_parts;
+  const auto& expr_parts = prep.expr_parts;
 
   // Build each referenced mesh's grid once, in name order.
   std::size_t built = 0;

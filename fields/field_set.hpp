@@ -137,6 +137,15 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
                          const SdfSettings& settings, const std::string& build_part_name,
                          const FieldSetOptions& options = {}, const ProgressFn& progress = {});
 
+/// Everything build_field_set checks before it allocates a grid: channel names, every field's
+/// values and references, expressions compiled, volume and image files read, the voxel budget.
+/// Throws the same InputErrors; appends band-widening warnings to `warnings`. For `validate`.
+void check_field_set(const std::vector<ChannelSpec>& channels,
+                     const std::map<std::string, const TriangleMesh*>& meshes_by_part_name,
+                     const SdfSettings& settings, const std::string& build_part_name,
+                     const FieldSetOptions& options = {},
+                     std::vector<std::string>* warnings = nullptr);
+
 /// The transition shape on t in [0, 1] (t is clamped).
 double continuity_shape(Continuity c, double t);
 

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <deque>
 #include <future>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <set>
@@ -17,6 +18,7 @@
 
 #include "core/error.hpp"
 #include "engine/grading.hpp"
+#include "engine/layer_plan.hpp"
 #include "engine/path_planner.hpp"
 #include "engine/placement.hpp"
 #include "engine/slicer.hpp"
@@ -453,6 +455,37 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
                            "' (their bounding boxes do not overlap); check its transform");
   }
   return parts;
+}
+
+void check_job(const Job& job, std::vector<std::string>* warnings) {
+  const std::vector<PlacedPart> parts = load_and_place_parts(job, warnings);
+  const std::size_t build_index = static_cast<std::size_t>(job.find_part(job.build_part().name));
+  const PlacedPart& build = parts[build_index];
+
+  // The layer count, as the slicer would plan it along the slicing direction.
+  const Vec3 dir = normalized(job.process.slicing_direction);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Vec3& v : build.mesh.vertices) {
+    const double h = dot(v, dir);
+    lo = std::min(lo, h);
+    hi = std::max(hi, h);
+  }
+  LayerPlanOptions layers;
+  layers.layer_height_mm = job.process.layer_height_mm;
+  layers.first_layer_height_mm = job.process.first_layer_height_mm;
+  const std::vector<Layer> plan =
+      attributed(job, "process", [&] { return plan_layers(lo, hi, layers); });
+  if (plan.empty())
+    throw InputError(job.source.string(), part_field(build_index, "mesh"),
+                     "the build part gives no layers (flat or empty mesh?)");
+
+  // Fields: compiled, files read and the voxel budget checked, without building a grid.
+  std::map<std::string, const TriangleMesh*> meshes;
+  for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
+  attributed(job, "channels", [&] {
+    fields::check_field_set(job.channels, meshes, job.sdf, build.name, {}, warnings);
+    return 0;
+  });
 }
 
 JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cache) {

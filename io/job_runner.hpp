@@ -110,6 +110,11 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
 std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings,
                                              JobCache* cache = nullptr);
 
+/// Everything a run checks before its heavy work, without slicing, building grids or writing:
+/// meshes load and place, the layer count fits its limit, every channel's fields compile and
+/// their grids fit the voxel budget. Throws InputError naming the job file and key.
+void check_job(const Job& job, std::vector<std::string>* warnings);
+
 /// Runs `job` and writes its outputs into options.output_dir.
 RunSummary run_job(const Job& job, const RunOptions& options);
 

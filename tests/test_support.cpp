@@ -29,6 +29,19 @@ std::filesystem::path scratch_dir(const std::string& tag) {
   return dir;
 }
 
+std::string quoted(const std::filesystem::path& p) {
+  // Appended piecewise: GCC 12 flags `"'" + s + "'"` with a false -Wrestrict.
+  std::string out;
+  out.reserve(p.native().size() + 2);
+  out.push_back('\'');
+  for (const char c : p.native()) {
+    if (c == '\'') out.append("'\\''");
+    else out.push_back(c);
+  }
+  out.push_back('\'');
+  return out;
+}
+
 CommandResult run_vgrade(const std::string& args) {
   const std::string cmd = std::string("'") + VGRADE_BINARY + "' " + args + " 2>&1";
   CommandResult result;

@@ -20,6 +20,8 @@ struct CommandResult {
   int exit_code = -1;
   std::string output;  ///< stdout and stderr together
 };
+/// `p` single-quoted for a POSIX shell (embedded quotes escaped), for run_vgrade arguments.
+std::string quoted(const std::filesystem::path& p);
 /// Runs the built vgrade executable with `args` (a shell-quoted string).
 CommandResult run_vgrade(const std::string& args);
 

@@ -244,12 +244,7 @@ TEST_CASE("shared models match SOURCES.md", "[io][mesh_info]") {
 // vgrade info
 
 namespace {
-std::string quoted(const std::filesystem::path& p) {
-  std::string s = p.string();
-  s.insert(s.begin(), '\'');
-  s.push_back('\'');
-  return s;
-}
+using vgrade::test::quoted;
 
 // stdout and stderr arrive together; the JSON object is printed (and flushed) first.
 nlohmann::json leading_json(const std::string& output) {

@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+using vgrade::test::quoted;
 
 /// One row of tests/bad_inputs/README.md.
 struct Row {
@@ -211,9 +211,11 @@ TEST_CASE("an absurd layer count fails fast and says what to change", "[tools][b
   CHECK(result.exit_code == 2);
   CHECK(seconds < 10.0);
   // Says how many layers it would need (~1.5e8), the limit and the setting at fault.
-  CHECK(result.output.find("would need 1499999") != std::string::npos);
+  CHECK(result.output.find("would need 1.5e+08 layers") != std::string::npos);
   CHECK(result.output.find("limit 1000000") != std::string::npos);
-  CHECK(result.output.find("layer-height") != std::string::npos);
+  // In a job the setting at fault is the job key (the CLI says --layer-height), with a value that fits.
+  CHECK(result.output.find("process.layer_height_mm") != std::string::npos);
+  CHECK(result.output.find("a layer height of at least 0.000150 mm fits") != std::string::npos);
   CHECK(files_below(out).empty());
 }
 

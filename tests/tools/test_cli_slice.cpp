@@ -20,7 +20,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+using vgrade::test::quoted;
 
 /// A 20 × 10 × 4 mm box as binary STL in a fresh folder.
 std::filesystem::path write_box(const std::filesystem::path& dir) {

@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+using vgrade::test::quoted;
 
 std::string read_bytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
