@@ -55,6 +55,14 @@ vgrade::io::Job benchy_leaf_and_ramp() {
   return job;
 }
 
+/// The same with the hull's grid at 0.4 mm (the leaf keeps 0.1 mm): a smooth 2 mm ramp needs no
+/// finer grid (trilinear error on a surface of radius R is about h²/8R, ~0.001 mm here).
+vgrade::io::Job benchy_leaf_and_coarse_ramp() {
+  vgrade::io::Job job = benchy_leaf_and_ramp();
+  job.sdf.mesh_voxel_mm[job.build_part().name] = 0.4;
+  return job;
+}
+
 std::map<std::string, double> g_seconds;
 
 void run_job(benchmark::State& state, const vgrade::io::Job& job, const std::string& key) {
@@ -80,11 +88,17 @@ void BM_BenchyPlain(benchmark::State& s) {
 void BM_BenchyLeafRamp(benchmark::State& s) {
   run_job(s, benchy_leaf_and_ramp(), "benchy_leaf_ramp");
 }
+void BM_BenchyLeafCoarseRamp(benchmark::State& s) {
+  run_job(s, benchy_leaf_and_coarse_ramp(), "benchy_leaf_ramp_hull0.4");
+}
+void BM_BenchyLeaf(benchmark::State& s) { run_job(s, load("emboss-benchy"), "benchy_leaf"); }
 
 BENCHMARK(BM_WallPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_WallLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_BenchyPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_BenchyLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeafRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_BenchyLeafCoarseRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace
 
@@ -97,7 +111,9 @@ int main(int argc, char** argv) {
                   g_seconds[a], g_seconds[b]);
   };
   ratio("wall_leaf", "wall_plain");
+  ratio("benchy_leaf", "benchy_plain");
   ratio("benchy_leaf_ramp", "benchy_plain");
+  ratio("benchy_leaf_ramp_hull0.4", "benchy_plain");
   benchmark::Shutdown();
   return 0;
 }

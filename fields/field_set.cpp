@@ -12,6 +12,7 @@
 #include <openvdb/io/File.h>
 
 #include "core/error.hpp"
+#include "core/format.hpp"
 #include "core/parallel.hpp"
 #include "fields/gray_image.hpp"
 #include "fields/sdf_grid_impl.hpp"
@@ -533,10 +534,11 @@ std::uint64_t mesh_voxels(const MeshNeed& n, const SdfSettings& st, double voxel
       .voxels;
 }
 
+/// All grids' voxels with every voxel size (global and per-mesh) multiplied by `scale`.
 std::uint64_t total_voxels(const std::map<std::string, MeshNeed>& needs, const SdfSettings& st,
-                           double voxel_mm, bool widen) {
+                           double scale, bool widen) {
   std::uint64_t sum = 0;
-  for (const auto& [name, n] : needs) sum += mesh_voxels(n, st, voxel_mm, widen);
+  for (const auto& [name, n] : needs) sum += mesh_voxels(n, st, st.voxel_for(name) * scale, widen);
   return sum;
 }
 
@@ -616,14 +618,16 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
     im->channels.push_back(std::move(cc));
   }
 
-  // Band widths per mesh (voxels), widened to cover ramp ranges and blends, then the budget
-  // over all grids before any is allocated.
+  // Band widths per mesh (voxels, at the mesh's own voxel size), widened to cover ramp ranges
+  // and blends, then the budget over all grids before any is allocated.
   const double h = settings.voxel_mm;
   if (!(h > 0.0)) throw InputError("", "sdf.voxel_mm", "must be positive");
+  for (const auto& [name, v] : settings.mesh_voxel_mm)
+    if (!(v > 0.0)) throw InputError("", "parts." + name + ".voxel_mm", "must be positive");
   const bool widen = options.widen_bands;
   auto& bands = prep.bands;
   for (const auto& [name, n] : needs) {
-    bands[name] = band_voxels(n, settings, h, widen);
+    bands[name] = band_voxels(n, settings, settings.voxel_for(name), widen);
     const auto [ext, in] = bands[name];
     if (ext > settings.exterior_band_voxels || in > settings.interior_band_voxels)
       im->report.warnings.push_back("band of '" + name + "' widened to " +
@@ -631,9 +635,10 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
                                     std::to_string(static_cast<int>(in)) +
                                     " inside voxels to cover ramps and blends");
   }
-  const std::uint64_t total = total_voxels(needs, settings, h, widen);
+  const std::uint64_t total = total_voxels(needs, settings, 1.0, widen);
   if (total > options.budget.max_voxels) {
-    double lo = h, hi = h;
+    // The smallest common factor on every voxel size that fits the budget.
+    double lo = 1.0, hi = 1.0;
     while (total_voxels(needs, settings, hi, widen) > options.budget.max_voxels) hi *= 2.0;
     for (int i = 0; i < 60; ++i) {
       const double mid = 0.5 * (lo + hi);
@@ -642,16 +647,21 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
     std::string biggest;
     std::uint64_t most = 0;
     for (const auto& [name, n] : needs) {
-      const auto v = mesh_voxels(n, settings, h, widen);
+      const auto v = mesh_voxels(n, settings, settings.voxel_for(name), widen);
       if (v >= most) most = v, biggest = name;
     }
-    const double mag = std::pow(10.0, std::floor(std::log10(hi)) - 1.0);
+    const double fit = h * hi;
+    const double mag = std::pow(10.0, std::floor(std::log10(fit)) - 1.0);
+    const bool overrides = !settings.mesh_voxel_mm.empty();
     throw InputError("", "sdf.voxel_mm",
                      "distance grids need about " + std::to_string(total) + " voxels at voxel_mm " +
                          std::to_string(h) + " (largest: mesh '" + biggest + "', " +
-                         std::to_string(most) + "), over the budget of " +
+                         std::to_string(most) + " at voxel_mm " +
+                         format_g(settings.voxel_for(biggest)) + "), over the budget of " +
                          std::to_string(options.budget.max_voxels) + "; try voxel_mm " +
-                         std::to_string(std::ceil(hi / mag) * mag) + " or larger");
+                         std::to_string(std::ceil(fit / mag) * mag) + " or larger" +
+                         (overrides ? " (and each part's voxel_mm " + format_g(hi, 3) + "x larger)"
+                                    : std::string()));
   }
   return prep;
 }
@@ -682,6 +692,7 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
   std::size_t built = 0;
   for (const auto& [name, n] : needs) {
     SdfSettings st = settings;
+    st.voxel_mm = settings.voxel_for(name);
     st.exterior_band_voxels = bands[name].first;
     st.interior_band_voxels = bands[name].second;
     SdfBuildReport rep;

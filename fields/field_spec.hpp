@@ -6,6 +6,7 @@
 /// Frames: every position is in the job (machine) frame, millimetres. Meshes are referred to by
 /// the name of a part in the job; signed distance is negative inside, positive outside.
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -105,6 +106,21 @@ struct SdfSettings {
   double exterior_band_voxels = 3.0;
   double interior_band_voxels = 3.0;
   bool fill_interior = false;  ///< distances far inside (ramps deep into the part)
+  /// Per-mesh voxel size overriding voxel_mm (a fine grid for a small logo, a coarse one for a
+  /// smooth ramp deep into a large part), keyed by part name.
+  std::map<std::string, double> mesh_voxel_mm;
+
+  /// The voxel size of mesh `name`'s grid.
+  double voxel_for(const std::string& name) const {
+    const auto it = mesh_voxel_mm.find(name);
+    return it == mesh_voxel_mm.end() ? voxel_mm : it->second;
+  }
+  /// The finest voxel size of any grid (sampling steps are derived from it).
+  double finest_voxel_mm() const {
+    double h = voxel_mm;
+    for (const auto& [name, v] : mesh_voxel_mm) h = std::min(h, v);
+    return h;
+  }
 };
 
 }  // namespace vgrade::fields

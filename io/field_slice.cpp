@@ -65,7 +65,7 @@ SlicePlane parse_slice_plane(const std::string& text) {
 }
 
 FieldSlice slice_fields(const Job& job, const FieldSliceOptions& options) {
-  const double pixel = options.resolution_mm > 0 ? options.resolution_mm : job.sdf.voxel_mm;
+  const double pixel = options.resolution_mm > 0 ? options.resolution_mm : job.sdf.finest_voxel_mm();
   if (!(pixel > 0) || !std::isfinite(pixel))
     throw InputError("--resolution", "", "must be a positive number of millimetres");
   BuiltFields built = build_all_fields(job, options.progress);

@@ -344,33 +344,24 @@ class Writer {
     }
   }
 
+  /// "M140 S60" and the like; nothing when the temperature is not set (0).
+  void temperature_line(const char* code, double celsius) {
+    if (!(celsius > 0)) return;
+    std::string t = code;
+    t += " S";
+    append_fixed(t, celsius, 0);
+    out_.text_line(t);
+  }
+
   void write_start() {
     if (rules_.extrusion) {
-      std::string t;
-      if (opt_.bed_temperature_c > 0) {
-        t = "M140 S";
-        append_fixed(t, opt_.bed_temperature_c, 0);
-        out_.text_line(t);
-      }
-      if (opt_.hotend_temperature_c > 0) {
-        t = "M104 S";
-        append_fixed(t, opt_.hotend_temperature_c, 0);
-        out_.text_line(t);
-      }
+      temperature_line("M140", opt_.bed_temperature_c);     // heat both at once,
+      temperature_line("M104", opt_.hotend_temperature_c);
     }
     write_block(opt_.start_code.value_or(rules_.start_code));
     if (rules_.extrusion) {
-      std::string t;
-      if (opt_.bed_temperature_c > 0) {
-        t = "M190 S";
-        append_fixed(t, opt_.bed_temperature_c, 0);
-        out_.text_line(t);
-      }
-      if (opt_.hotend_temperature_c > 0) {
-        t = "M109 S";
-        append_fixed(t, opt_.hotend_temperature_c, 0);
-        out_.text_line(t);
-      }
+      temperature_line("M190", opt_.bed_temperature_c);     // then wait for both
+      temperature_line("M109", opt_.hotend_temperature_c);
       out_.text_line(opt_.relative_extrusion ? "M83 ; relative E" : "M82 ; absolute E");
       out_.text_line("G92 E0");
     }

@@ -467,7 +467,8 @@ std::vector<Part> parse_parts(const Context& ctx, const Json& j) {
   for (std::size_t i = 0; i < j.size(); ++i) {
     const std::string p = element(path, i);
     ObjectReader r(ctx, j[i], p,
-                   {"name", "role", "mesh", "transform", "parent", "place", "settings"});
+                   {"name", "role", "mesh", "transform", "parent", "place", "settings",
+                    "voxel_mm"});
     Part part;
     part.name = r.required_string("name", 64);
     if (!is_identifier(part.name))
@@ -493,6 +494,7 @@ std::vector<Part> parse_parts(const Context& ctx, const Json& j) {
         ctx.fail(r.at("place"), "the build part cannot be placed onto another part");
       part.place = parse_place(ctx, r.get("place"), r.at("place"));
     }
+    if (r.has("voxel_mm")) part.voxel_mm = r.number("voxel_mm", 0.0, Range::closed(0.001, 100));
     if (r.has("settings")) {
       if (part.role != PartRole::Settings)
         ctx.fail(r.at("settings"), "only parts with role \"settings\" take region settings");
@@ -978,6 +980,8 @@ Job parse_job(std::string_view text, const std::string& source, const std::files
     job.output.gcode_file = job.name + ".gcode";
   }
   if (r.has("fields")) job.sdf = parse_sdf(ctx, r.get("fields"));
+  for (const Part& p : job.parts)
+    if (p.voxel_mm) job.sdf.mesh_voxel_mm[p.name] = *p.voxel_mm;
   PartNames names;
   for (const Part& p : job.parts) names.names.push_back(p.name);
   if (r.has("channels")) job.channels = parse_channels(ctx, r.get("channels"), names);

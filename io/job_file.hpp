@@ -76,6 +76,7 @@ struct Part {
   std::string parent;  ///< empty = placed in the job frame
   std::optional<Placement> place;
   RegionOverrides settings;  ///< only for role Settings
+  std::optional<double> voxel_mm;  ///< this part's distance grid voxel size (else fields.voxel_mm)
 };
 
 enum class InfillPattern { Lines, Grid, Concentric };

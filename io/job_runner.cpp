@@ -329,6 +329,10 @@ std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
   key_num(k, job.sdf.exterior_band_voxels);
   key_num(k, job.sdf.interior_band_voxels);
   k += job.sdf.fill_interior ? '1' : '0';
+  for (const auto& [name, v] : job.sdf.mesh_voxel_mm) {
+    key_str(k, name);
+    key_num(k, v);
+  }
   for (const fields::ChannelSpec& c : job.channels) {
     key_str(k, c.name);
     key_str(k, c.unit);
@@ -585,9 +589,10 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
       go.channels.push_back(gc);
       map.push_back(*field_set->find_channel(job.channels[c].name));
     }
-    go.sample_step_mm = std::max(1e-3, 0.5 * job.sdf.voxel_mm);
+    const double finest = job.sdf.finest_voxel_mm();
+    go.sample_step_mm = std::max(1e-3, 0.5 * finest);
     go.min_segment_mm = job.process.min_segment_mm;
-    go.locate_tolerance_mm = std::min(1e-3, 0.01 * job.sdf.voxel_mm);
+    go.locate_tolerance_mm = std::min(1e-3, 0.01 * finest);
     const fields::FieldSet& fs = *field_set;
     graded = grade_toolpaths(
         planned, go, [&fs, map] { return std::make_unique<FieldSetSampler>(fs, map); },

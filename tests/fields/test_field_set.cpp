@@ -411,3 +411,57 @@ TEST_CASE("field set budget names the mesh and suggests a voxel size", "[fields]
     CHECK(set.sdf("cube").active_voxels() <= opt.budget.max_voxels);
   }
 }
+
+TEST_CASE("a part's own voxel size overrides the global one for its grid only",
+          "[fields][field_set]") {
+  // Two channels over two meshes: the cube's grid at 0.5 mm, the small box's at the global 0.125.
+  const TriangleMesh small = test::make_box({2, 2, 2}, {4, 4, 4});
+  SdfSettings st;
+  st.voxel_mm = 0.125;
+  st.mesh_voxel_mm["cube"] = 0.5;
+  CHECK(st.voxel_for("cube") == 0.5);
+  CHECK(st.voxel_for("small") == 0.125);
+  CHECK(st.finest_voxel_mm() == 0.125);
+  ChannelSpec a;
+  a.name = "esp";
+  a.fields = {region(1.0, 0.0)};
+  ChannelSpec b;
+  b.name = "power_w";
+  b.fields = {{"", RegionField{"small", 2.0, 0.0, Continuity::Linear}}};
+  const std::map<std::string, const TriangleMesh*> meshes{{"cube", &cube()}, {"small", &small}};
+  const FieldSet set = build_field_set({a, b}, meshes, st, "cube");
+  CHECK(set.sdf("cube").voxel_mm() == 0.5);
+  CHECK(set.sdf("small").voxel_mm() == 0.125);
+  // Distances stay right at either resolution (planar faces: trilinear is exact in the band).
+  Sampler s(set);
+  const Vec3 p = at_d(-0.3);
+  double d = 0.0;
+  set.sample_sdf("cube", std::span<const Vec3>(&p, 1), std::span<double>(&d, 1), s);
+  CHECK(d == Approx(-0.3).margin(0.02));
+  // The coarse override costs fewer voxels than the global size would.
+  SdfSettings fine = st;
+  fine.mesh_voxel_mm.clear();
+  const FieldSet all_fine = build_field_set({a, b}, meshes, fine, "cube");
+  CHECK(set.sdf("cube").active_voxels() * 8 < all_fine.sdf("cube").active_voxels());
+}
+
+TEST_CASE("check_field_set finds what build_field_set finds, without building",
+          "[fields][field_set]") {
+  ChannelSpec ch;
+  ch.name = "esp";
+  ch.fields = {expression("1 + d_cube*")};
+  CHECK_THROWS_WITH(check_field_set({ch}, {{"cube", &cube()}}, coarse(), "cube"),
+                    Catch::Contains("channels.esp.fields[0].expression"));
+  ch.fields = {region(1.0, 0.0)};
+  SdfSettings st;
+  st.voxel_mm = 0.001;  // ~10^9 voxels: over the default budget, but nothing is allocated
+  CHECK_THROWS_WITH(check_field_set({ch}, {{"cube", &cube()}}, st, "cube"),
+                    Catch::Contains("over the budget"));
+  st.voxel_mm = 0.25;
+  RampField deep;
+  deep.d_from_mm = -4.0;
+  ch.fields = {{"", deep}};
+  std::vector<std::string> warnings;
+  CHECK_NOTHROW(check_field_set({ch}, {{"cube", &cube()}}, st, "cube", {}, &warnings));
+  CHECK(warnings.size() == 1);  // the band widening, as a build reports it
+}

@@ -470,6 +470,21 @@ TEST_CASE("fields.band_voxels sets both bands unless one is given", "[io][job]")
   CHECK(field == "fields.band_voxels");
 }
 
+TEST_CASE("parts[i].voxel_mm sets that part's grid voxel size", "[io][job]") {
+  JobFolder folder;
+  Json j = emboss_job();
+  j["parts"][1]["voxel_mm"] = 0.1;
+  const io::Job job = folder.parse(j);
+  REQUIRE(job.parts[1].voxel_mm);
+  CHECK(*job.parts[1].voxel_mm == 0.1);
+  CHECK(job.sdf.voxel_for(job.parts[1].name) == 0.1);
+  CHECK(job.sdf.voxel_for(job.parts[0].name) == job.sdf.voxel_mm);
+  j["parts"][1]["voxel_mm"] = 0.0;
+  std::string field;
+  message_of([&] { folder.parse(j); }, &field);
+  CHECK(field == "parts[1].voxel_mm");
+}
+
 TEST_CASE("Random edits of a valid job give a Job or an InputError, never anything else",
           "[io][job]") {
   JobFolder folder;
