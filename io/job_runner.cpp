@@ -605,8 +605,23 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
   summary.layers = graded.layers.size();
   summary.segments_graded = graded.segment_count();
   summary.deposition_length_mm = graded.deposition_length_mm();
-  for (const ChannelGradeStats& s : grade_report.channels)
-    summary.modulated_length_mm += s.modulated_length_mm;
+  // Deposition length where any graded channel is off its nominal value (the union over
+  // channels, so two channels graded along the same stretch count it once).
+  std::vector<std::pair<std::size_t, double>> graded_slots;
+  for (std::size_t c : graded_job_channels)
+    graded_slots.emplace_back(static_cast<std::size_t>(schema.index_of(job.channels[c].name)),
+                              job.channels[c].nominal);
+  for (const LayerToolpaths& l : graded.layers)
+    for (const Path& p : l.paths) {
+      if (p.kind == PathKind::Travel) continue;
+      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
+        const std::size_t i = p.first + k;
+        const bool off = std::any_of(graded_slots.begin(), graded_slots.end(), [&](const auto& g) {
+          return std::fabs(l.channel(i, g.first) - g.second) > 1e-9;
+        });
+        if (off) summary.modulated_length_mm += length(l.points[i + 1] - l.points[i]);
+      }
+    }
   for (std::size_t c : graded_job_channels) result.graded_channels.push_back(job.channels[c].name);
   return result;
 }

@@ -209,3 +209,19 @@ TEST_CASE("a ray that misses is an input error", "[io][run]") {
   place.ray_direction = Vec3{0, -1, 0};
   CHECK_THROWS_WITH(io::compute_job(job), Catch::Contains("parts[1].place.ray"));
 }
+
+TEST_CASE("modulated length is the union over channels, not their sum", "[io][run]") {
+  // The graded-power ramp, and a second channel graded by the same ramp: the same stretches
+  // are off nominal in both, so the modulated length must not double.
+  io::Job job = io::load_job(test::source_path("examples/graded-power/job.json"));
+  job.sdf.voxel_mm = 0.5;
+  const io::JobResult one = io::compute_job(job);
+  fields::ChannelSpec speed = job.channels.at(0);
+  speed.name = "speed_mm_s";
+  job.channels.push_back(speed);
+  const io::JobResult two = io::compute_job(job);
+  REQUIRE(one.summary.modulated_length_mm > 0.0);
+  CHECK(one.summary.modulated_length_mm <= one.summary.deposition_length_mm + 1e-6);
+  CHECK(two.summary.modulated_length_mm == Approx(one.summary.modulated_length_mm).epsilon(0.02));
+  CHECK(two.summary.modulated_length_mm <= two.summary.deposition_length_mm + 1e-6);
+}
