@@ -168,12 +168,17 @@ class PathGrader {
   }
 
   /// Greedy constant pieces: each spans consecutive samples whose values fit within ±tol of
-  /// the piece value (the mid-range). Neighbouring samples differ by at most tol after
+  /// the piece value (the mid-range). Where the field is exactly nominal (two equal nominal
+  /// samples: outside every field, or where a clamped formula is flat) the piece is exactly
+  /// nominal and ends where the field leaves ±tol of it, and a piece crossing a change stops on
+  /// the sample where such a stretch begins: unmodulated path is never written a tolerance off
+  /// nominal because a change begins or ends next to it. Neighbouring samples differ by at most tol after
   /// refinement unless they straddle a located jump; at a continuous change the boundary goes
   /// where the linear interpolation of the samples leaves the piece's band, so the emitted
   /// value stays within tol of the interpolated field along the whole piece.
   void fit_pieces(std::size_t c, double total, ChannelWork& w) {
     const double tol = options_.channels[c].tolerance;
+    const double nominal = schema_.nominal[options_.channels[c].schema_index];
     w.pieces.clear();
     const auto& smp = w.samples;
     std::size_t i = 0;
@@ -187,20 +192,34 @@ class PathGrader {
         lo = std::min(lo, carry_value);
         hi = std::max(hi, carry_value);
       }
+      const double anchor = smp[i].v;
+      // A piece entered mid-interval (carry) starts at carry_value: anchor only if that is
+      // within tol of the plateau too.
+      const bool plateau = anchor == nominal && i + 1 < smp.size() && smp[i + 1].v == anchor &&
+                           (!carry || std::fabs(carry_value - anchor) <= tol);
       std::size_t j = i + 1;
+      bool ends_at_plateau = false;  // a mid-range piece stops on the sample a plateau starts at
       while (j < smp.size()) {
         const double nlo = std::min(lo, smp[j].v), nhi = std::max(hi, smp[j].v);
-        if (nhi - nlo > 2.0 * tol) break;
+        if (plateau ? std::fabs(smp[j].v - anchor) > tol : nhi - nlo > 2.0 * tol) break;
         lo = nlo;
         hi = nhi;
+        if (!plateau && smp[j].v == nominal && j + 1 < smp.size() && smp[j + 1].v == nominal &&
+            0.5 * (lo + hi) != nominal) {
+          ends_at_plateau = true;
+          break;
+        }
         ++j;
       }
       Piece piece;
       piece.s0 = start;
-      piece.value = lo == hi ? lo : 0.5 * (lo + hi);
-      max_dev = std::max(max_dev, 0.5 * (hi - lo));
+      piece.value = plateau || lo == hi ? (plateau ? anchor : lo) : 0.5 * (lo + hi);
+      max_dev = std::max(max_dev, std::max(hi - piece.value, piece.value - lo));
       carry = false;
-      if (j < smp.size()) {
+      if (ends_at_plateau) {
+        // The field up to sample j is within the band; the plateau from j gets its own piece.
+        piece.s1 = smp[j].s;
+      } else if (j < smp.size()) {
         const Sample a = smp[j - 1], b = smp[j];
         const double gap = b.s - a.s;
         if (gap <= 2.0 * options_.locate_tolerance_mm || b.v == a.v) {

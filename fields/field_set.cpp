@@ -91,6 +91,7 @@ struct CompiledExpression {
   std::string text;
   std::map<std::string, double> constants;
   std::vector<std::pair<std::string, int>> distance_vars;  // variable name → sdf index
+  double distance_band_mm = 0.0;  // as asked for; 0 = the grid's default band
 };
 
 struct LoadedVolume {
@@ -420,6 +421,7 @@ CompiledExpression compile_expression(const ExpressionField& e, const std::strin
   c.path = path;
   c.text = e.expression;
   c.constants = e.constants;
+  c.distance_band_mm = e.distance_band_mm;
   if (e.expression.find_first_not_of(" \t\r\n") == std::string::npos)
     throw InputError("", path + ".expression", "empty expression");
   // Every part's distance is a candidate variable; only those used get a grid.
@@ -453,7 +455,8 @@ CompiledExpression compile_expression(const ExpressionField& e, const std::strin
   for (const std::string& var : used) {
     auto it = var_to_part.find(var);
     if (it == var_to_part.end()) continue;  // x, y, z, layer
-    need_distance(needs, it->second, meshes.at(it->second), 0.0, 0.0);
+    need_distance(needs, it->second, meshes.at(it->second), -e.distance_band_mm,
+                  e.distance_band_mm);
     c.distance_vars.emplace_back(var, -1);
     distance_parts.push_back(it->second);
   }
@@ -635,6 +638,26 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
                                     std::to_string(static_cast<int>(in)) +
                                     " inside voxels to cover ramps and blends");
   }
+  // A formula's distances are clamped at the band: say how far they are exact when the job
+  // did not ask (a formula like clamp(-d_leaf/2, 0, 1) needs 2 mm, more than 3 voxels).
+  for (std::size_t c = 0; c < im->channels.size(); ++c)
+    for (std::size_t i = 0; i < im->channels[c].fields.size(); ++i) {
+      const CompiledField& f = im->channels[c].fields[i];
+      if (f.kind != Kind::Expression) continue;
+      const CompiledExpression& e = im->expressions[static_cast<std::size_t>(f.expression)];
+      if (e.distance_band_mm > 0.0) continue;
+      for (std::size_t k = 0; k < e.distance_vars.size(); ++k) {
+        const std::string& part = expr_parts[c][i][k];
+        const auto [ext, in] = bands[part];
+        const double h_part = settings.voxel_for(part);
+        im->report.warnings.push_back(
+            e.path + ": " + e.distance_vars[k].first + " is exact only from " +
+            format_g(-in * h_part, 3) + " to " + format_g(ext * h_part, 3) +
+            " mm (the grid's band) and clamped beyond; set distance_band_mm to the distance "
+            "range the formula needs");
+      }
+    }
+
   const std::uint64_t total = total_voxels(needs, settings, 1.0, widen);
   if (total > options.budget.max_voxels) {
     // The smallest common factor on every voxel size that fits the budget.

@@ -55,6 +55,9 @@ struct RampField {
 struct ExpressionField {
   std::string expression;
   std::map<std::string, double> constants;
+  /// Distances `d_<part>` the formula reads are exact for |d| up to this (mm) and clamped
+  /// beyond; 0 = the grid's own narrow band (a warning says how wide that is).
+  double distance_band_mm = 0.0;
 };
 
 /// An imported float grid from a .vdb file, sampled trilinearly. `transform` maps the grid's

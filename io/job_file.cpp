@@ -763,7 +763,7 @@ fields::FieldSpec parse_field(const Context& ctx, const Json& j, const std::stri
   static const std::map<std::string, std::vector<std::string>> keys = {
       {"region", {"mesh", "value", "blend_mm", "continuity"}},
       {"ramp", {"mesh", "d_from_mm", "d_to_mm", "value_from", "value_to", "clamp", "continuity"}},
-      {"expression", {"expression", "constants"}},
+      {"expression", {"expression", "constants", "distance_band_mm"}},
       {"volume", {"file", "grid", "transform"}},
       {"image",
        {"file", "origin", "u_axis", "v_axis", "direction", "width_mm", "height_mm", "depth_mm",
@@ -803,6 +803,7 @@ fields::FieldSpec parse_field(const Context& ctx, const Json& j, const std::stri
     fields::ExpressionField f;
     f.expression = r.required_string("expression", 4096);
     check_expression(ctx, r.at("expression"), f.expression, parts);
+    f.distance_band_mm = r.number("distance_band_mm", 0.0, Range::closed(0, 10000));
     if (r.has("constants")) {
       const Json& c = r.get("constants");
       if (!c.is_object())

@@ -24,8 +24,10 @@ class AnalyticSampler : public ChannelSampler {
     for (std::size_t i = 0; i < pts.size(); ++i) {
       if (kinds[channel] == 0)
         out[i] = length(pts[i] - centre) < radius ? inside : outside;
-      else
+      else if (kinds[channel] == 1)
         out[i] = pts[i].x * slope;
+      else  // 2: flat at 1 up to x = 50, then rising by 0.01 per mm (a clamped formula)
+        out[i] = 1.0 + 0.01 * std::max(0.0, pts[i].x - 50.0);
     }
   }
 };
@@ -205,4 +207,30 @@ TEST_CASE("a set-point ramp turns a step into a staircase within tolerance steps
   CHECK(found_start);
   CHECK(found_end);
   CHECK(graded.deposition_length_mm() == Approx(tp.deposition_length_mm()).epsilon(1e-12));
+}
+
+TEST_CASE("a flat stretch keeps its exact value up to where the field leaves it",
+          "[engine][grading]") {
+  const Toolpaths tp = line_paths(1, 1);
+  GradeOptions opt;
+  opt.channels = {{0, 0.01, 0.0}};
+  opt.sample_step_mm = 0.5;
+  GradeReport report;
+  const Toolpaths graded = grade_toolpaths(tp, opt, factory({2}), &report);
+  const LayerToolpaths& l = graded.layers[0];
+  const Path& line = l.paths[0];
+  // Every piece that ends before the rise (x <= 50) is exactly nominal, not 1.01; the first
+  // change comes where the field reaches 1 + tol, at x = 51.
+  bool changed = false;
+  for (std::uint32_t k = 0; k + 1 < line.count; ++k) {
+    const double x1 = l.points[line.first + k + 1].x;
+    const float v = l.channel(line.first + k, 0);
+    if (x1 <= 50.0 + 1e-9) CHECK(v == 1.0f);
+    if (!changed && v != 1.0f) {
+      changed = true;
+      CHECK(l.points[line.first + k].x == Approx(51.0).margin(0.05));
+    }
+  }
+  CHECK(changed);
+  CHECK(report.channels[0].max_deviation <= 0.01 + 1e-12);
 }

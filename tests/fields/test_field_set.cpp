@@ -465,3 +465,21 @@ TEST_CASE("check_field_set finds what build_field_set finds, without building",
   CHECK_NOTHROW(check_field_set({ch}, {{"cube", &cube()}}, st, "cube", {}, &warnings));
   CHECK(warnings.size() == 1);  // the band widening, as a build reports it
 }
+
+TEST_CASE("an expression's distances are exact out to distance_band_mm, with a warning without",
+          "[fields][field_set]") {
+  // 0.25 mm voxels, 3-voxel band: without distance_band_mm, d_cube clamps at -0.75 mm inside.
+  const FieldSet narrow = one_channel({expression("d_cube")}, 0.0, Resolve::FirstWins);
+  CHECK(sample_one(narrow, at_d(-2.0)) == Approx(-0.75).margin(0.01));
+  REQUIRE(narrow.report().warnings.size() == 1);
+  CHECK_THAT(narrow.report().warnings[0], Catch::Contains("channels.esp.fields[0]") &&
+                                              Catch::Contains("d_cube is exact only from -0.75") &&
+                                              Catch::Contains("distance_band_mm"));
+  FieldSpec wide = expression("d_cube");
+  std::get<ExpressionField>(wide.kind).distance_band_mm = 2.5;
+  const FieldSet set = one_channel({wide}, 0.0, Resolve::FirstWins);
+  CHECK(sample_one(set, at_d(-2.0)) == Approx(-2.0).margin(0.01));
+  CHECK(sample_one(set, at_d(2.25)) == Approx(2.25).margin(0.01));
+  CHECK(set.sdf("cube").interior_band_mm() >= 2.5);
+  for (const auto& w : set.report().warnings) CHECK_THAT(w, !Catch::Contains("exact only"));
+}
