@@ -7,7 +7,10 @@ function(vgrade_target_options target)
     # -O1: a Debug -O0 build makes the geometry tests ~5x slower under ASan for no better report.
     # -fno-sanitize-recover: undefined behaviour fails the test instead of printing and going on.
     target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
-                           -fno-sanitize-recover=undefined -O1)
+                           -fno-sanitize-recover=undefined -O1
+                           # GCC 12 at -O1 with ASan flags std::regex and std::function
+                           # internals as maybe-uninitialized (false positives in libstdc++).
+                           -Wno-maybe-uninitialized)
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
   endif()
 endfunction()

@@ -17,7 +17,8 @@ void add_validate_command(CLI::App& app, Context& ctx) {
       "Check a job file without running it: every key and value, the mesh, image and volume\n"
       "files it names, and (unless --syntax-only) that its meshes load and its children\n"
       "can be placed on their parents, that the layer count fits, that every expression\n"
-      "compiles and that the distance grids fit the voxel budget. Exit 0 when valid, 2 with the first error otherwise.");
+      "compiles and that the distance grids fit the voxel budget (nothing is sliced or\n"
+      "built). Exit 0 when valid, 2 with the first error otherwise.");
   cmd->add_option("file", *path, "Job file (JSON)")->required();
   cmd->add_flag("--syntax-only", *quick, "Only parse and validate the JSON (no mesh loading)");
   cmd->callback([path, quick, &ctx] {
