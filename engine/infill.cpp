@@ -258,6 +258,47 @@ double infill_spacing_mm(double bead_width_mm, double density, bool grid) {
   return (grid ? 2.0 : 1.0) * bead_width_mm / density;
 }
 
+std::vector<std::optional<ExPolygons>> solid_covers(std::span<const ExPolygons* const> layers,
+                                                    int above, int below, ExecutionPolicy policy) {
+  if (above < 0 || below < 0 || above + below == 0)
+    throw InternalError("solid_covers: needs above, below >= 0 and above + below > 0");
+  const std::size_t n = layers.size();
+  const auto longest = static_cast<std::size_t>(std::max(above, below));
+  // table[j][i] = ∩ of layers i .. i + 2^j - 1 (level 0 is the stack itself).
+  std::vector<std::vector<ExPolygons>> table;
+  auto level = [&](std::size_t j, std::size_t i) -> const ExPolygons& {
+    return j == 0 ? *layers[i] : table[j - 1][i];
+  };
+  for (std::size_t j = 1; (std::size_t{1} << j) <= longest; ++j) {
+    const std::size_t span = std::size_t{1} << j, half = span >> 1;
+    std::vector<ExPolygons> next(n >= span ? n - span + 1 : 0);
+    for_each_index(next.size(), [&](std::size_t i) {
+      next[i] = intersection_ex(level(j - 1, i), level(j - 1, i + half));
+    }, policy);
+    table.push_back(std::move(next));
+  }
+  // ∩ of layers a .. a + w - 1 (w ≥ 1, inside the stack): two overlapping table entries.
+  auto window = [&](std::size_t a, std::size_t w) -> ExPolygons {
+    std::size_t j = 0;
+    while ((std::size_t{2} << j) <= w) ++j;
+    const std::size_t b = a + w - (std::size_t{1} << j);
+    return b == a ? level(j, a) : intersection_ex(level(j, a), level(j, b));
+  };
+  const auto up = static_cast<std::size_t>(above), down = static_cast<std::size_t>(below);
+  std::vector<std::optional<ExPolygons>> covers(n);
+  for_each_index(n, [&](std::size_t i) {
+    if (i + up >= n || i < down) return;  // exposed: the window leaves the stack
+    if (up == 0) {
+      covers[i] = window(i - down, down);
+    } else if (down == 0) {
+      covers[i] = window(i + 1, up);
+    } else {
+      covers[i] = intersection_ex(window(i + 1, up), window(i - down, down));
+    }
+  }, policy);
+  return covers;
+}
+
 ExPolygons skin_area(const ExPolygons& infill_area, std::span<const ExPolygons* const> above,
                      bool above_complete, std::span<const ExPolygons* const> below,
                      bool below_complete) {

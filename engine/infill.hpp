@@ -4,10 +4,12 @@
 /// scanline, optionally joined into zig-zags along the area's boundary; and the top/bottom skin
 /// areas of a layer from its neighbours' infill areas. Millimetres, degrees from +X (CCW).
 
+#include <optional>
 #include <span>
 #include <vector>
 
 #include "core/geometry.hpp"
+#include "core/parallel.hpp"
 
 namespace vgrade {
 
@@ -36,5 +38,17 @@ double infill_spacing_mm(double bead_width_mm, double density, bool grid);
 ExPolygons skin_area(const ExPolygons& infill_area, std::span<const ExPolygons* const> above,
                      bool above_complete, std::span<const ExPolygons* const> below,
                      bool below_complete);
+
+/// What covers layer i on both sides: the intersection of the cross-sections of the `above`
+/// layers over it and the `below` layers under it, for every layer of a stack at once. The skin
+/// of an infill area on layer i is then `difference_ex(infill_area, *cover[i])`, the same as
+/// skin_area with those neighbours; a layer whose window runs past the top or bottom of the
+/// stack gets nullopt (all of its infill is skin). Windows are answered from a doubling table
+/// of intersections (each level intersects pairs of the level below, and a window of w layers
+/// is two overlapping entries), so a layer costs about three intersections however many
+/// islands it has, instead of above + below per island. Requires above + below > 0.
+std::vector<std::optional<ExPolygons>> solid_covers(std::span<const ExPolygons* const> layers,
+                                                    int above, int below,
+                                                    ExecutionPolicy policy = ExecutionPolicy::Par);
 
 }  // namespace vgrade

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "core/error.hpp"
 #include "engine/infill.hpp"
@@ -23,7 +24,6 @@ struct IslandGeometry {
 struct LayerGeometry {
   std::vector<IslandGeometry> islands;
   ExPolygons infill_area;          // all islands' infill areas (disjoint)
-  const ExPolygons* cross_section = nullptr;  // the layer's sliced polygons (in the stack)
 };
 
 double point_line_distance(Vec2 p, Vec2 a, Vec2 b) {
@@ -91,7 +91,6 @@ ExPolygons simplified(const ExPolygon& island, double tol) {
 
 LayerGeometry plan_geometry(const Layer& layer, const RegionSettings& s) {
   LayerGeometry g;
-  g.cross_section = &layer.polygons;
   PerimeterOptions po;
   po.bead_width_mm = s.bead_width_mm;
   po.perimeters = s.perimeters;
@@ -182,6 +181,7 @@ std::vector<Polyline> raster(const ExPolygons& area, double spacing, double angl
 }
 
 void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeometry>& geometry,
+                const std::vector<std::optional<ExPolygons>>& covers,
                 const RegionSettings& s, std::span<const SettingsRegion> regions,
                 const std::vector<float>& nominal, Vec2 start,
                 const PlanOptions& options, LayerToolpaths& out, PlanReport& report) {
@@ -190,20 +190,12 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
   out.height_mm = layer.height();
   out.channel_count = nominal.size();
   const LayerGeometry& g = geometry[li];
-  const std::size_t n_layers = geometry.size();
 
-  std::vector<const ExPolygons*> above, below;
-  const auto top = static_cast<std::size_t>(s.top_solid_layers);
-  const auto bottom = static_cast<std::size_t>(s.bottom_solid_layers);
-  // A layer needs skin where a neighbour within the solid-layer count has no material: compare
-  // with the neighbours' whole cross-sections, not their (inset) infill areas, or a sloped wall
-  // leaves a strip of skin along every perimeter.
-  for (std::size_t k = 1; k <= top && li + k < n_layers; ++k)
-    above.push_back(geometry[li + k].cross_section);
-  for (std::size_t k = 1; k <= bottom && k <= li; ++k)
-    below.push_back(geometry[li - k].cross_section);
-  const bool above_complete = li + top < n_layers;
-  const bool below_complete = li >= bottom;
+  // A layer needs skin where a neighbour within the solid-layer count has no material: its
+  // infill area minus what every such neighbour's whole cross-section covers (not their inset
+  // infill areas, or a sloped wall leaves a strip of skin along every perimeter).
+  const bool any_solid = s.top_solid_layers + s.bottom_solid_layers > 0;
+  const std::optional<ExPolygons>& cover = covers[li];
 
   const bool odd = (layer.index % 2) != 0;
   const double skin_angle = s.infill_angle_deg + (odd ? 90.0 : 0.0);
@@ -260,7 +252,7 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
 
     const ExPolygons& infill = ig.perimeters.infill_area;
     if (infill.empty()) continue;
-    ExPolygons skin = skin_area(infill, above, above_complete, below, below_complete);
+    ExPolygons skin = !any_solid ? ExPolygons{} : cover ? difference_ex(infill, *cover) : infill;
     // Skin narrower than a bead cannot be rastered and is carried by the perimeters next to it
     // (a morphological opening by half a bead, clipped back to the infill area).
     if (!skin.empty()) {
@@ -374,12 +366,20 @@ Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings
   for_each_index(
       n, [&](std::size_t i) { geometry[i] = plan_geometry(stack.layers[i], settings); },
       options.policy);
+  // What covers each layer from above and below, for its top and bottom skins.
+  std::vector<std::optional<ExPolygons>> covers(n);
+  if (settings.top_solid_layers + settings.bottom_solid_layers > 0) {
+    std::vector<const ExPolygons*> sections(n);
+    for (std::size_t i = 0; i < n; ++i) sections[i] = &stack.layers[i].polygons;
+    covers = solid_covers(sections, settings.top_solid_layers, settings.bottom_solid_layers,
+                          options.policy);
+  }
   std::vector<PlanReport> reports(n);
   for_each_index(
       n,
       [&](std::size_t i) {
-        plan_layer(stack.layers[i], i, geometry, settings, regions, nominal, start, options,
-                   result.layers[i], reports[i]);
+        plan_layer(stack.layers[i], i, geometry, covers, settings, regions, nominal, start,
+                   options, result.layers[i], reports[i]);
       },
       options.policy);
   if (report) {

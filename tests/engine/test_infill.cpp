@@ -5,7 +5,9 @@
 #include <numbers>
 #include <random>
 
+#include "core/error.hpp"
 #include "engine/infill.hpp"
+#include "engine/polygon_ops.hpp"
 #include "engine/skeleton.hpp"
 
 #include "test_support.hpp"
@@ -157,4 +159,40 @@ TEST_CASE("skin area is what the neighbours do not cover", "[engine][infill]") {
   // One uncovered neighbour below is enough.
   const ExPolygons* below_mixed[] = {&big, &small};
   CHECK(area(skin_area(big, above_big, true, below_mixed, true)) == Approx(300.0));
+}
+
+TEST_CASE("solid covers give the same skins as skin_area, layer by layer", "[engine][infill]") {
+  // Random rectangles per layer (fixed seed): windows of several lengths, both table levels,
+  // the stack's ends, and top or bottom alone.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 8.0);
+  std::vector<ExPolygons> stack(23);
+  for (ExPolygons& l : stack) {
+    const double x0 = u(rng), y0 = u(rng);
+    l = {{rect(x0, y0, x0 + 10 + u(rng), y0 + 10 + u(rng)), {}}};
+  }
+  std::vector<const ExPolygons*> sections;
+  for (const ExPolygons& l : stack) sections.push_back(&l);
+  const ExPolygons infill{{rect(2, 2, 16, 16), {}}};
+  for (auto [top, bottom] : {std::pair{3, 3}, std::pair{1, 4}, std::pair{5, 0}, std::pair{0, 2},
+                             std::pair{8, 7}}) {
+    const auto covers = solid_covers(sections, top, bottom, ExecutionPolicy::Seq);
+    REQUIRE(covers.size() == stack.size());
+    for (std::size_t i = 0; i < stack.size(); ++i) {
+      std::vector<const ExPolygons*> above, below;
+      for (std::size_t k = 1; k <= static_cast<std::size_t>(top) && i + k < stack.size(); ++k)
+        above.push_back(sections[i + k]);
+      for (std::size_t k = 1; k <= static_cast<std::size_t>(bottom) && k <= i; ++k)
+        below.push_back(sections[i - k]);
+      const bool complete = i + top < stack.size() && i >= static_cast<std::size_t>(bottom);
+      const ExPolygons expected = skin_area(infill, above, i + top < stack.size(), below,
+                                            i >= static_cast<std::size_t>(bottom));
+      INFO("top " << top << " bottom " << bottom << " layer " << i);
+      CHECK(covers[i].has_value() == complete);
+      const ExPolygons skin = covers[i] ? difference_ex(infill, *covers[i]) : infill;
+      CHECK(area(skin) == Approx(area(expected)).margin(1e-6));
+      CHECK(area(difference_ex(skin, expected)) == Approx(0.0).margin(1e-6));
+    }
+  }
+  CHECK_THROWS_AS(solid_covers(sections, 0, 0), InternalError);
 }
