@@ -35,4 +35,12 @@ vgrade_fuzzer(fuzz_job
                       ${PROJECT_SOURCE_DIR}/io/gcode_dialect.cpp
               LIBS nlohmann_json::nlohmann_json)
 
+vgrade_fuzzer(fuzz_sweep
+              SOURCES fuzz_sweep.cpp ${PROJECT_SOURCE_DIR}/io/sweep.cpp
+                      ${PROJECT_SOURCE_DIR}/io/job_file.cpp
+                      ${PROJECT_SOURCE_DIR}/io/atomic_file.cpp
+                      ${PROJECT_SOURCE_DIR}/io/gcode_dialect.cpp
+              LIBS nlohmann_json::nlohmann_json
+              DEFS VGRADE_FUZZ_SWEEP_FOLDER="${PROJECT_SOURCE_DIR}/examples/sweep-esp")
+
 vgrade_fuzzer(fuzz_expression SOURCES fuzz_expression.cpp LIBS vgrade::fields)

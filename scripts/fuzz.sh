@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (fuzz/, clang, ASan + UBSan) in build/fuzz and runs each for
 # SECONDS (default 60). Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
-# Targets: fuzz_mesh_stl fuzz_mesh_obj fuzz_mesh_ply fuzz_mesh_off fuzz_job fuzz_expression.
+# Targets: fuzz_mesh_stl fuzz_mesh_obj fuzz_mesh_ply fuzz_mesh_off fuzz_job fuzz_sweep
+# fuzz_expression.
 # Corpora grow in build/fuzz/corpus/<target>; crashes land in build/fuzz/artifacts/<target>/.
 # Exit status: 0 when no target found anything, 1 otherwise.
 set -euo pipefail
@@ -11,7 +12,8 @@ seconds=${1:-60}
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(fuzz_mesh_stl fuzz_mesh_obj fuzz_mesh_ply fuzz_mesh_off fuzz_job fuzz_expression)
+  targets=(fuzz_mesh_stl fuzz_mesh_obj fuzz_mesh_ply fuzz_mesh_off fuzz_job fuzz_sweep
+           fuzz_expression)
 fi
 build=${VGRADE_FUZZ_BUILD_DIR:-$root/build/fuzz}
 jobs=${VGRADE_FUZZ_JOBS:-2}
@@ -41,6 +43,7 @@ seed() {  # seed TARGET: copies the matching inputs of the repository into its c
         find ../shared/models -name "*.$ext" -size -64k -exec cp {} "$dir/" \; || true
       fi ;;
     fuzz_job) find tests/bad_inputs/jobs examples -name "*.json" -size -64k -exec cp {} "$dir/" \; ;;
+    fuzz_sweep) find examples tests -name "sweep*.json" -size -64k -exec cp {} "$dir/" \; ;;
     fuzz_expression) cp fuzz/seeds/expression/* "$dir/" ;;
   esac
   [ -n "$(ls -A "$dir")" ] || printf 'x' >"$dir/seed"
@@ -51,7 +54,7 @@ summary=()
 for t in "${targets[@]}"; do
   seed "$t"
   extra=()
-  [ "$t" = fuzz_job ] && extra+=(-dict="$root/fuzz/job.dict")
+  case $t in fuzz_job | fuzz_sweep) extra+=(-dict="$root/fuzz/job.dict") ;; esac
   log=$build/artifacts/$t/last_run.log
   echo "== $t for ${seconds}s"
   set +e

@@ -120,6 +120,13 @@ TEST_CASE("list sweeps: one variant per object; duplicates are refused", "[sweep
     "variants": [{"process.perimeters": 1}, {"process.perimeters": 1}]})") == "variants[1]");
 }
 
+TEST_CASE("a number too large for a double is an input error, not a crash", "[sweep]") {
+  // Found by fuzz_sweep: nlohmann throws out_of_range (not parse_error) for 74899e193360.
+  CHECK(error_field(R"({"version": 1, "description": 74899e193360})") == "");
+  CHECK_THROWS_WITH(sweep_of(R"({"version": 1, "description": 1e999})"),
+                    Catch::Contains("number overflow"));
+}
+
 TEST_CASE("bad sweep files name the JSON path", "[sweep]") {
   const std::string head = R"({"version": 1, "base_job": "job.json", "mode": "product", )";
   CHECK(

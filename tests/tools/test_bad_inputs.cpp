@@ -23,7 +23,7 @@ using vgrade::test::quoted;
 /// One row of tests/bad_inputs/README.md.
 struct Row {
   std::string input;                  ///< relative to tests/bad_inputs (or generated:NAME)
-  std::string command;                ///< info | validate | validate --syntax-only | run | run-blocked
+  std::string command;                ///< info | validate | validate --syntax-only | run | run-blocked | batch
   int exit_code = -1;
   std::vector<std::string> contains;  ///< substrings the output must hold
   bool gap = false;                   ///< known not to name the input (notes start "**gap**")
@@ -158,6 +158,8 @@ TEST_CASE("every bad input gives the documented exit code, message and no output
     std::string names = input.filename().string();  // what the message must name
     if (row.command == "run") {
       args = "run " + quoted(input) + " -o " + quoted(out) + " --threads 2";
+    } else if (row.command == "batch") {
+      args = "batch " + quoted(input) + " -o " + quoted(out) + " --threads 2";
     } else if (row.command == "run-blocked") {
       // The output folder would have to be created inside a regular file.
       std::ofstream(scratch / "a_file") << "not a folder\n";
