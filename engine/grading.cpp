@@ -172,8 +172,8 @@ class PathGrader {
   /// samples: outside every field, or where a clamped formula is flat) the piece is exactly
   /// nominal and ends where the field leaves ±tol of it, and a piece crossing a change stops on
   /// the sample where such a stretch begins: unmodulated path is never written a tolerance off
-  /// nominal because a change begins or ends next to it. Neighbouring samples differ by at most tol after
-  /// refinement unless they straddle a located jump; at a continuous change the boundary goes
+  /// nominal because a change begins or ends next to it. Neighbouring samples differ by at most
+  /// tol after refinement unless they straddle a located jump; at a continuous change the boundary goes
   /// where the linear interpolation of the samples leaves the piece's band, so the emitted
   /// value stays within tol of the interpolated field along the whole piece.
   void fit_pieces(std::size_t c, double total, ChannelWork& w) {
@@ -213,7 +213,7 @@ class PathGrader {
       }
       Piece piece;
       piece.s0 = start;
-      piece.value = plateau || lo == hi ? (plateau ? anchor : lo) : 0.5 * (lo + hi);
+      piece.value = plateau ? anchor : 0.5 * (lo + hi);  // lo == hi gives lo exactly
       max_dev = std::max(max_dev, std::max(hi - piece.value, piece.value - lo));
       carry = false;
       if (ends_at_plateau) {

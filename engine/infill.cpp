@@ -299,22 +299,4 @@ std::vector<std::optional<ExPolygons>> solid_covers(std::span<const ExPolygons* 
   return covers;
 }
 
-ExPolygons skin_area(const ExPolygons& infill_area, std::span<const ExPolygons* const> above,
-                     bool above_complete, std::span<const ExPolygons* const> below,
-                     bool below_complete) {
-  if (infill_area.empty()) return {};
-  if (!above_complete || !below_complete) return infill_area;
-  // Covered where every neighbour on both sides has infill: the rest is a top or bottom skin.
-  ExPolygons covered = infill_area;
-  for (const ExPolygons* layer : above) {
-    covered = intersection_ex(covered, *layer);
-    if (covered.empty()) return infill_area;
-  }
-  for (const ExPolygons* layer : below) {
-    covered = intersection_ex(covered, *layer);
-    if (covered.empty()) return infill_area;
-  }
-  return difference_ex(infill_area, covered);
-}
-
 }  // namespace vgrade

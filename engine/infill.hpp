@@ -1,8 +1,8 @@
 #pragma once
 /// \file infill.hpp
 /// Raster infill: parallel lines at a fixed spacing and angle clipped exactly to an area by a
-/// scanline, optionally joined into zig-zags along the area's boundary; and the top/bottom skin
-/// areas of a layer from its neighbours' infill areas. Millimetres, degrees from +X (CCW).
+/// scanline, optionally joined into zig-zags along the area's boundary; and what covers each
+/// layer from its neighbours' cross-sections, for top/bottom skins. Millimetres, degrees from +X (CCW).
 
 #include <optional>
 #include <span>
@@ -31,19 +31,12 @@ std::vector<Polyline> fill_lines(const ExPolygons& area, const LineFillOptions& 
 /// of the two grid directions. Density must be in (0, 1].
 double infill_spacing_mm(double bead_width_mm, double density, bool grid);
 
-/// Skin of one layer: the part of `infill_area` not covered by every one of `above` (top skin)
-/// or not covered by every one of `below` (bottom skin). Missing neighbours (fewer spans than
-/// the solid layer count) mean the surface is exposed there: pass `above_complete = false`
-/// and the whole infill area becomes skin.
-ExPolygons skin_area(const ExPolygons& infill_area, std::span<const ExPolygons* const> above,
-                     bool above_complete, std::span<const ExPolygons* const> below,
-                     bool below_complete);
-
 /// What covers layer i on both sides: the intersection of the cross-sections of the `above`
 /// layers over it and the `below` layers under it, for every layer of a stack at once. The skin
-/// of an infill area on layer i is then `difference_ex(infill_area, *cover[i])`, the same as
-/// skin_area with those neighbours; a layer whose window runs past the top or bottom of the
-/// stack gets nullopt (all of its infill is skin). Windows are answered from a doubling table
+/// of an infill area on layer i is then `difference_ex(infill_area, *cover[i])`: the part not
+/// covered by every one of those neighbours (top and bottom skin). A layer whose window runs
+/// past the top or bottom of the stack gets nullopt: the surface is exposed there and all of
+/// its infill is skin. Windows are answered from a doubling table
 /// of intersections (each level intersects pairs of the level below, and a window of w layers
 /// is two overlapping entries), so a layer costs about three intersections however many
 /// islands it has, instead of above + below per island. Requires above + below > 0.

@@ -181,7 +181,7 @@ std::vector<Polyline> raster(const ExPolygons& area, double spacing, double angl
 }
 
 void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeometry>& geometry,
-                const std::vector<std::optional<ExPolygons>>& covers,
+                const std::vector<std::optional<ExPolygons>>& covers,  // empty: no skins
                 const RegionSettings& s, std::span<const SettingsRegion> regions,
                 const std::vector<float>& nominal, Vec2 start,
                 const PlanOptions& options, LayerToolpaths& out, PlanReport& report) {
@@ -191,11 +191,6 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
   out.channel_count = nominal.size();
   const LayerGeometry& g = geometry[li];
 
-  // A layer needs skin where a neighbour within the solid-layer count has no material: its
-  // infill area minus what every such neighbour's whole cross-section covers (not their inset
-  // infill areas, or a sloped wall leaves a strip of skin along every perimeter).
-  const bool any_solid = s.top_solid_layers + s.bottom_solid_layers > 0;
-  const std::optional<ExPolygons>& cover = covers[li];
 
   const bool odd = (layer.index % 2) != 0;
   const double skin_angle = s.infill_angle_deg + (odd ? 90.0 : 0.0);
@@ -252,7 +247,13 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
 
     const ExPolygons& infill = ig.perimeters.infill_area;
     if (infill.empty()) continue;
-    ExPolygons skin = !any_solid ? ExPolygons{} : cover ? difference_ex(infill, *cover) : infill;
+    // Skin where a neighbour within the solid-layer count has no material: the infill area
+    // minus what every such neighbour's whole cross-section covers (not their inset infill
+    // areas, or a sloped wall leaves a strip of skin along every perimeter). No covers at all:
+    // no solid layers asked for; no cover for this layer: it is within them of an end.
+    ExPolygons skin = covers.empty() ? ExPolygons{}
+                      : covers[li]   ? difference_ex(infill, *covers[li])
+                                     : infill;
     // Skin narrower than a bead cannot be rastered and is carried by the perimeters next to it
     // (a morphological opening by half a bead, clipped back to the infill area).
     if (!skin.empty()) {
@@ -366,8 +367,9 @@ Toolpaths plan_toolpaths(const LayerStack& stack, const RegionSettings& settings
   for_each_index(
       n, [&](std::size_t i) { geometry[i] = plan_geometry(stack.layers[i], settings); },
       options.policy);
-  // What covers each layer from above and below, for its top and bottom skins.
-  std::vector<std::optional<ExPolygons>> covers(n);
+  // What covers each layer from above and below, for its top and bottom skins (none without
+  // solid layers).
+  std::vector<std::optional<ExPolygons>> covers;
   if (settings.top_solid_layers + settings.bottom_solid_layers > 0) {
     std::vector<const ExPolygons*> sections(n);
     for (std::size_t i = 0; i < n; ++i) sections[i] = &stack.layers[i].polygons;

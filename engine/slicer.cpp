@@ -375,17 +375,10 @@ PlaneSlices slice_at_planes(const TriangleMesh& mesh, std::span<const double> pl
   return out;
 }
 
-LayerStack slice_mesh(const TriangleMesh& mesh, const SliceOptions& options,
-                      const ProgressFn& progress) {
-  validate(options);
-  const Affine3 to_slicing = slicing_frame(options.direction);
-  const bool identity =
-      options.direction.x == 0.0 && options.direction.y == 0.0 && options.direction.z > 0.0;
-  const TriangleMesh rotated = identity ? TriangleMesh{} : transformed(mesh, to_slicing);
-  const TriangleMesh& m = identity ? mesh : rotated;
+namespace {
 
-  LayerStack stack;
-  stack.to_machine = identity ? Affine3::identity() : to_slicing.inverse();
+/// Lowest and highest z over the vertices the faces use (NaN-free meshes; empty: +inf, -inf).
+std::pair<double, double> z_extent(const TriangleMesh& m) {
   double z_min = std::numeric_limits<double>::infinity();
   double z_max = -z_min;
   for (const auto& f : m.faces)
@@ -394,6 +387,33 @@ LayerStack slice_mesh(const TriangleMesh& mesh, const SliceOptions& options,
         z_min = std::min(z_min, m.vertices[v].z);
         z_max = std::max(z_max, m.vertices[v].z);
       }
+  return {z_min, z_max};
+}
+
+bool is_plus_z(Vec3 d) { return d.x == 0.0 && d.y == 0.0 && d.z > 0.0; }
+
+}  // namespace
+
+std::vector<Layer> plan_mesh_layers(const TriangleMesh& mesh, const SliceOptions& options) {
+  validate(options);
+  const auto [z_min, z_max] = is_plus_z(options.direction)
+                                  ? z_extent(mesh)
+                                  : z_extent(transformed(mesh, slicing_frame(options.direction)));
+  if (!(z_max > z_min)) return {};
+  return plan_layers(z_min, z_max, options.layers);
+}
+
+LayerStack slice_mesh(const TriangleMesh& mesh, const SliceOptions& options,
+                      const ProgressFn& progress) {
+  validate(options);
+  const Affine3 to_slicing = slicing_frame(options.direction);
+  const bool identity = is_plus_z(options.direction);
+  const TriangleMesh rotated = identity ? TriangleMesh{} : transformed(mesh, to_slicing);
+  const TriangleMesh& m = identity ? mesh : rotated;
+
+  LayerStack stack;
+  stack.to_machine = identity ? Affine3::identity() : to_slicing.inverse();
+  const auto [z_min, z_max] = z_extent(m);
   if (!(z_max > z_min)) return stack;
   stack.layers = plan_layers(z_min, z_max, options.layers);
   std::vector<double> planes(stack.layers.size());

@@ -49,6 +49,10 @@ void validate(const SliceOptions& options);
 /// +z. Identity for +z. Its inverse is LayerStack::to_machine.
 Affine3 slicing_frame(Vec3 direction);
 
+/// The layers slice_mesh would cut `mesh` into (same frame and extent), without slicing: for
+/// checking a job's layer count up front. Empty for a flat or empty mesh.
+std::vector<Layer> plan_mesh_layers(const TriangleMesh& mesh, const SliceOptions& options);
+
 /// Slices `mesh` (machine frame, mm). Layers come from the mesh's extent along the direction
 /// (plan_layers); polygons are in the slicing frame. Calls `progress` ("slice", fraction) from
 /// worker threads; a false return cancels with InputError("", "slice", "cancelled").

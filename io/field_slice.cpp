@@ -37,9 +37,7 @@ BuiltFields build_all_fields(const Job& job, const ProgressFn& progress) {
   std::vector<std::string> warnings;
   b.parts = load_and_place_parts(job, &warnings);
   b.build_index = static_cast<std::size_t>(job.find_part(job.build_part().name));
-  std::map<std::string, const TriangleMesh*> meshes;
-  for (const PlacedPart& p : b.parts) meshes[p.name] = &p.mesh;
-  b.set = fields::build_field_set(job.channels, meshes, job.sdf,
+  b.set = fields::build_field_set(job.channels, meshes_by_name(b.parts), job.sdf,
                                   b.parts[b.build_index].name, {}, progress);
   const std::vector<std::string> have = b.set.sdf_names();
   for (const PlacedPart& p : b.parts)

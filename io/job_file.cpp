@@ -928,6 +928,12 @@ const Part& Job::build_part() const {
   throw InternalError("job has no build part (validation should have caught this)");
 }
 
+std::string json_error_text(const std::exception& e) {
+  const std::string what = e.what();
+  const std::size_t bracket = what.rfind("[json.exception.", 0) == 0 ? what.find("] ") : std::string::npos;
+  return bracket == std::string::npos ? what : what.substr(bracket + 2);
+}
+
 Job parse_job(std::string_view text, const std::string& source, const std::filesystem::path& folder,
               const JobParseOptions& options) {
   if (text.size() > options.max_bytes)
@@ -946,11 +952,7 @@ Job parse_job(std::string_view text, const std::string& source, const std::files
     throw InputError(source, line_column_text(text, offset), "JSON syntax error: " + detail);
   } catch (const Json::exception& e) {
     // E.g. out_of_range.406 "number overflow parsing '1e999'" (no position is given).
-    std::string what = e.what();
-    const std::size_t bracket = what.find("] ");
-    throw InputError(
-        source, "",
-        "JSON error: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
+    throw InputError(source, "", "JSON error: " + json_error_text(e));
   }
 
   Context ctx{source, folder, options, text, &positions};

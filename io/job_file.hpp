@@ -8,6 +8,7 @@
 /// Frames: millimetres, right-handed, Z up in the job frame; angles in degrees.
 
 #include <cstddef>
+#include <exception>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -152,6 +153,9 @@ Job load_job(const std::filesystem::path& path, const JobParseOptions& options =
 /// `folder`.
 Job parse_job(std::string_view text, const std::string& source, const std::filesystem::path& folder,
               const JobParseOptions& options = {});
+
+/// nlohmann's exception text without its "[json.exception.<kind>.<id>] " prefix, for messages.
+std::string json_error_text(const std::exception& e);
 
 /// The world transform of every part (index-aligned with job.parts): a part without parent
 /// gets its own matrix; a child gets world(parent) · own, so it moves with its parent.

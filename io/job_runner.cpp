@@ -6,7 +6,6 @@
 #include <cstring>
 #include <deque>
 #include <future>
-#include <limits>
 #include <map>
 #include <mutex>
 #include <set>
@@ -18,7 +17,6 @@
 
 #include "core/error.hpp"
 #include "engine/grading.hpp"
-#include "engine/layer_plan.hpp"
 #include "engine/path_planner.hpp"
 #include "engine/placement.hpp"
 #include "engine/slicer.hpp"
@@ -417,7 +415,22 @@ std::string mesh_key(const std::filesystem::path& path) {
   return (ec ? path.lexically_normal() : p).string();
 }
 
+/// The slicing settings of a job's build part.
+SliceOptions slice_options(const Job& job) {
+  SliceOptions slice;
+  slice.layers.layer_height_mm = job.process.layer_height_mm;
+  slice.layers.first_layer_height_mm = job.process.first_layer_height_mm;
+  slice.direction = job.process.slicing_direction;
+  return slice;
+}
+
 }  // namespace
+
+std::map<std::string, const TriangleMesh*> meshes_by_name(const std::vector<PlacedPart>& parts) {
+  std::map<std::string, const TriangleMesh*> meshes;
+  for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
+  return meshes;
+}
 
 std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings,
                                              JobCache* cache) {
@@ -465,29 +478,15 @@ void check_job(const Job& job, std::vector<std::string>* warnings) {
   const std::vector<PlacedPart> parts = load_and_place_parts(job, warnings);
   const std::size_t build_index = static_cast<std::size_t>(job.find_part(job.build_part().name));
   const PlacedPart& build = parts[build_index];
-
-  // The layer count, as the slicer would plan it along the slicing direction.
-  const Vec3 dir = normalized(job.process.slicing_direction);
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const Vec3& v : build.mesh.vertices) {
-    const double h = dot(v, dir);
-    lo = std::min(lo, h);
-    hi = std::max(hi, h);
-  }
-  LayerPlanOptions layers;
-  layers.layer_height_mm = job.process.layer_height_mm;
-  layers.first_layer_height_mm = job.process.first_layer_height_mm;
   const std::vector<Layer> plan =
-      attributed(job, "process", [&] { return plan_layers(lo, hi, layers); });
+      attributed(job, "process", [&] { return plan_mesh_layers(build.mesh, slice_options(job)); });
   if (plan.empty())
     throw InputError(job.source.string(), part_field(build_index, "mesh"),
                      "the build part gives no layers (flat or empty mesh?)");
-
   // Fields: compiled, files read and the voxel budget checked, without building a grid.
-  std::map<std::string, const TriangleMesh*> meshes;
-  for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
   attributed(job, "channels", [&] {
-    fields::check_field_set(job.channels, meshes, job.sdf, build.name, {}, warnings);
+    fields::check_field_set(job.channels, meshes_by_name(parts), job.sdf, build.name, {},
+                            warnings);
     return 0;
   });
 }
@@ -505,10 +504,7 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
 
   // Slice.
   t0 = Clock::now();
-  SliceOptions slice;
-  slice.layers.layer_height_mm = job.process.layer_height_mm;
-  slice.layers.first_layer_height_mm = job.process.first_layer_height_mm;
-  slice.direction = job.process.slicing_direction;
+  const SliceOptions slice = slice_options(job);
   result.stack = attributed(job, "process", [&] { return slice_mesh(build.mesh, slice, progress); });
   const LayerStack& stack = result.stack;
   if (stack.layers.empty())
@@ -558,8 +554,7 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
   if (!graded_job_channels.empty()) {
     t0 = Clock::now();
     auto build_fields = [&] {
-      std::map<std::string, const TriangleMesh*> meshes;
-      for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
+      const auto meshes = meshes_by_name(parts);
       return std::make_shared<const fields::FieldSet>(attributed(job, "channels", [&] {
         return fields::build_field_set(job.channels, meshes, job.sdf, build.name, {}, progress);
       }));

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -109,6 +110,9 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
 /// Throws InputError naming the job file and the part's JSON path.
 std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings,
                                              JobCache* cache = nullptr);
+
+/// Each placed part's mesh by part name (what build_field_set takes).
+std::map<std::string, const TriangleMesh*> meshes_by_name(const std::vector<PlacedPart>& parts);
 
 /// Everything a run checks before its heavy work, without slicing, building grids or writing:
 /// meshes load and place, the layer count fits its limit, every channel's fields compile and

@@ -215,7 +215,7 @@ std::string apply_overrides(std::string_view job_text, const std::vector<SweepOv
   try {
     job = OrderedJson::parse(job_text);
   } catch (const OrderedJson::exception& e) {  // syntax, or a number out of range
-    throw InputError(source, "", std::string("JSON error: ") + e.what());
+    throw InputError(source, "", "JSON error: " + json_error_text(e));
   }
   for (const SweepOverride& o : overrides)
     set_at(job, split_path(o.path, source, o.path), OrderedJson::parse(o.value_json), o.path,
@@ -253,10 +253,7 @@ Sweep parse_sweep(std::string_view text, const std::string& source,
     throw InputError(source, "", std::string("JSON syntax error: ") + e.what());
   } catch (const Json::exception& e) {
     // E.g. out_of_range.406 "number overflow parsing '1e999'": found by fuzz_sweep.
-    const std::string what = e.what();
-    const std::size_t bracket = what.find("] ");
-    throw InputError(source, "",
-                     "JSON error: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
+    throw InputError(source, "", "JSON error: " + json_error_text(e));
   }
   if (!root.is_object())
     throw InputError(source, "", "expected a JSON object at the top, got " + type_name(root));

@@ -45,6 +45,27 @@ bool inside(const ExPolygon& poly, Vec2 p, double eps = 1e-7) {
   return false;
 }
 
+/// The reference definition of a layer's skin, one neighbour at a time (what the planner did
+/// before solid_covers): the part of `infill_area` not covered by every one of `above` or of
+/// `below`; an incomplete side (fewer neighbours than solid layers) makes it all skin.
+ExPolygons skin_area(const ExPolygons& infill_area, std::span<const ExPolygons* const> above,
+                     bool above_complete, std::span<const ExPolygons* const> below,
+                     bool below_complete) {
+  if (infill_area.empty()) return {};
+  if (!above_complete || !below_complete) return infill_area;
+  // Covered where every neighbour on both sides has infill: the rest is a top or bottom skin.
+  ExPolygons covered = infill_area;
+  for (const ExPolygons* layer : above) {
+    covered = intersection_ex(covered, *layer);
+    if (covered.empty()) return infill_area;
+  }
+  for (const ExPolygons* layer : below) {
+    covered = intersection_ex(covered, *layer);
+    if (covered.empty()) return infill_area;
+  }
+  return difference_ex(infill_area, covered);
+}
+
 }  // namespace
 
 TEST_CASE("axis-aligned raster of a square: exact count, spacing and length", "[engine][infill]") {
