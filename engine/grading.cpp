@@ -56,6 +56,10 @@ class PathGeometry {
     const Vec2 p = planar_at(s);
     return to_machine_.apply({p.x, p.y, z_});
   }
+  /// Vertex k in machine coordinates.
+  Vec3 machine_vertex(std::size_t k) const {
+    return to_machine_.apply({points_[k].x, points_[k].y, z_});
+  }
 
  private:
   std::span<const Vec2> points_;
@@ -96,12 +100,20 @@ class PathGrader {
     stats_.segments_in += path.segment_count();
     stats_.path_lengths.push_back(total);
 
-    build_base_samples(geometry);
+    bool have_base = false;
     for (std::size_t c = 0; c < options_.channels.size(); ++c) {
       ChannelWork& w = work_[c];
-      sample_channel(c, geometry, w);
-      refine_channel(c, geometry, w);
-      fit_pieces(c, total, w);
+      collect_jumps(c, geometry);
+      if (sampler_.constant_between_jumps(c)) {
+        pieces_between_jumps(c, geometry, w);
+      } else {
+        if (!have_base) build_base_samples(geometry);
+        have_base = true;
+        sample_channel(c, geometry, w);
+        add_jump_samples(c, geometry, w);
+        refine_channel(c, geometry, w);
+        fit_pieces(c, total, w);
+      }
       apply_lead(options_.channels[c], in, path, geometry, w);
       apply_ramp(c, w);
       merge_short(c, w);
@@ -133,6 +145,84 @@ class PathGrader {
     stats_.samples += base_s_.size();
     w.samples.resize(base_s_.size());
     for (std::size_t i = 0; i < base_s_.size(); ++i) w.samples[i] = {base_s_[i], values_[i]};
+  }
+
+  /// The sampler's exact jumps of channel c along the path: sorted arc lengths strictly inside.
+  void collect_jumps(std::size_t c, const PathGeometry& geometry) {
+    jumps_.clear();
+    const auto cum = geometry.cumulative();
+    for (std::size_t k = 0; k + 1 < cum.size(); ++k) {
+      const double len = cum[k + 1] - cum[k];
+      if (!(len > 0.0)) continue;
+      jump_t_.clear();
+      sampler_.jumps(c, geometry.machine_vertex(k), geometry.machine_vertex(k + 1), layer_,
+                     jump_t_);
+      for (double t : jump_t_) jumps_.push_back(cum[k] + std::clamp(t, 0.0, 1.0) * len);
+    }
+    std::sort(jumps_.begin(), jumps_.end());
+    // A crossing through a ring vertex comes once per edge; a path through a vertex of its own
+    // at a crossing comes once per segment. Keep one, and none at the path's ends.
+    constexpr double kSame = 1e-7;
+    const double total = geometry.total_length();
+    std::size_t n = 0;
+    for (double s : jumps_) {
+      if (s <= kSame || s >= total - kSame) continue;
+      if (n > 0 && s - jumps_[n - 1] <= kSame) continue;
+      jumps_[n++] = s;
+    }
+    jumps_.resize(n);
+  }
+
+  /// A channel constant between its jumps: one piece per interval, valued at its middle.
+  void pieces_between_jumps(std::size_t c, const PathGeometry& geometry, ChannelWork& w) {
+    const double total = geometry.total_length();
+    jump_points_.clear();
+    double prev = 0.0;
+    for (std::size_t i = 0; i <= jumps_.size(); ++i) {
+      const double next = i < jumps_.size() ? jumps_[i] : total;
+      jump_points_.push_back(geometry.machine_at(0.5 * (prev + next)));
+      prev = next;
+    }
+    jump_values_.assign(jump_points_.size(), 0.0);
+    sampler_.sample(c, jump_points_, layer_, jump_values_);
+    stats_.samples += jump_points_.size();
+    w.pieces.clear();
+    prev = 0.0;
+    for (std::size_t i = 0; i <= jumps_.size(); ++i) {
+      const double next = i < jumps_.size() ? jumps_[i] : total;
+      w.pieces.push_back({prev, next, jump_values_[i], i < jumps_.size()});
+      prev = next;
+    }
+  }
+
+  /// Samples on both sides of every exact jump, locate_tolerance_mm apart, merged into the
+  /// channel's samples: the jump is then located without bisection.
+  void add_jump_samples(std::size_t c, const PathGeometry& geometry, ChannelWork& w) {
+    if (jumps_.empty()) return;
+    const double total = geometry.total_length();
+    const double half = 0.5 * options_.locate_tolerance_mm;
+    jump_points_.clear();
+    jump_s_.clear();
+    for (double s : jumps_)
+      for (double q : {std::max(0.0, s - half), std::min(total, s + half)}) {
+        jump_s_.push_back(q);
+        jump_points_.push_back(geometry.machine_at(q));
+      }
+    jump_values_.assign(jump_points_.size(), 0.0);
+    sampler_.sample(c, jump_points_, layer_, jump_values_);
+    stats_.samples += jump_points_.size();
+    refined_.clear();
+    refined_.reserve(w.samples.size() + jump_s_.size());
+    std::size_t i = 0, j = 0;
+    while (i < w.samples.size() || j < jump_s_.size()) {
+      if (j == jump_s_.size() || (i < w.samples.size() && w.samples[i].s <= jump_s_[j])) {
+        refined_.push_back(w.samples[i++]);
+      } else {
+        refined_.push_back({jump_s_[j], jump_values_[j]});
+        ++j;
+      }
+    }
+    w.samples.swap(refined_);
   }
 
   double eval(std::size_t c, const PathGeometry& geometry, double s) {
@@ -459,6 +549,8 @@ class PathGrader {
   std::vector<double> values_;
   std::vector<Sample> refined_;
   std::vector<double> breaks_;
+  std::vector<double> jumps_, jump_t_, jump_s_, jump_values_;
+  std::vector<Vec3> jump_points_;
 };
 
 void copy_path(const LayerToolpaths& in, const Path& path, LayerToolpaths& out) {

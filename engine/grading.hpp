@@ -4,7 +4,11 @@
 /// where a channel's value changes and assigns each piece its value. Path geometry is never
 /// moved; only points are inserted on existing segments.
 ///
-/// Per path and per graded channel the value is sampled along the arc length at `sample_step_mm`
+/// Where the sampler knows exactly where a channel jumps (ChannelSampler::jumps, e.g. a region
+/// evaluated from a part's exact cross-section) those jumps are split at as they are, and a
+/// channel that is constant between its jumps is sampled once per interval.
+///
+/// Otherwise, per path and per graded channel the value is sampled along the arc length at `sample_step_mm`
 /// (at most half a voxel of the finest grid), jumps are located by bisection to
 /// `locate_tolerance_mm` (a region's zero crossing of the interpolated SDF), and the samples are
 /// fitted greedily by constant pieces whose value stays within the channel's tolerance of every
@@ -36,6 +40,14 @@ class ChannelSampler {
   /// machine-frame point (mm) of layer `layer` into `out` (same size as `points`).
   virtual void sample(std::size_t channel, std::span<const Vec3> points, int layer,
                       std::span<double> out) = 0;
+  /// Appends the parameters t in [0, 1] at which the value of `channel` is known to jump along
+  /// the segment a→b (machine frame, layer `layer`), e.g. where it crosses a part's exact
+  /// section; unsorted, repeats allowed. The grader splits there exactly, with no bisection.
+  virtual void jumps(std::size_t /*channel*/, Vec3 /*a*/, Vec3 /*b*/, int /*layer*/,
+                     std::vector<double>& /*t*/) {}
+  /// True when `channel` is constant between the jumps reported: the grader then samples one
+  /// point per interval instead of every sample_step_mm.
+  virtual bool constant_between_jumps(std::size_t /*channel*/) { return false; }
 };
 
 /// Makes a fresh sampler for a task.

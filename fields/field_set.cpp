@@ -15,6 +15,7 @@
 #include "core/format.hpp"
 #include "core/parallel.hpp"
 #include "fields/gray_image.hpp"
+#include "fields/planar_region.hpp"
 #include "fields/sdf_grid_impl.hpp"
 
 namespace vgrade::fields {
@@ -72,7 +73,8 @@ enum class Kind { Region, Ramp, Expression, Volume, Image };
 
 struct CompiledField {
   Kind kind = Kind::Region;
-  int sdf = -1;  // region / ramp
+  int sdf = -1;      // region / ramp
+  int section = -1;  // region evaluated from exact sections (index into Impl::sections)
   RegionField region;
   RampField ramp;
   int expression = -1;  // index into Impl::expressions
@@ -83,7 +85,9 @@ struct CompiledField {
 struct CompiledChannel {
   ChannelSpec spec;
   std::vector<CompiledField> fields;
-  std::vector<int> sdfs;  // distance grids this channel reads (sorted, unique)
+  std::vector<int> sdfs;      // distance grids this channel reads (sorted, unique)
+  std::vector<int> sections;  // exact sections this channel reads (sorted, unique)
+  bool piecewise_constant = false;  // every field is a section region
 };
 
 struct CompiledExpression {
@@ -116,7 +120,32 @@ struct FieldSet::Impl {
   std::vector<CompiledExpression> expressions;
   std::vector<LoadedVolume> volumes;
   std::vector<LoadedImage> images;
+  // Exact sections: per sectioned part (sorted names), one region per layer.
+  std::vector<std::string> section_names;
+  std::vector<std::vector<PlanarRegion>> sections;
+  Affine3 to_slicing;
+  std::vector<double> plane_z;
   FieldSetReport report;
+
+  int section_index(const std::string& name) const {
+    auto it = std::lower_bound(section_names.begin(), section_names.end(), name);
+    return (it != section_names.end() && *it == name)
+               ? static_cast<int>(it - section_names.begin())
+               : -1;
+  }
+
+  /// The point in the slicing frame, checked to lie on the layer's plane.
+  Vec2 on_plane(Vec3 p, int layer) const {
+    if (layer < 0 || static_cast<std::size_t>(layer) >= plane_z.size())
+      throw InternalError("FieldSet: layer " + std::to_string(layer) + " has no sections");
+    const Vec3 q = to_slicing.apply(p);
+    const double z = plane_z[static_cast<std::size_t>(layer)];
+    if (!(std::fabs(q.z - z) <= 1e-6 + 1e-9 * std::fabs(z)))
+      throw InternalError("FieldSet: a sample of layer " + std::to_string(layer) +
+                          " lies off the layer's plane (z " + format_g(q.z) + " vs " +
+                          format_g(z) + ")");
+    return {q.x, q.y};
+  }
 
   int sdf_index(const std::string& name) const {
     auto it = std::lower_bound(sdf_names.begin(), sdf_names.end(), name);
@@ -130,6 +159,7 @@ struct Sampler::State {
   std::vector<CachedTrilinear> volume;
   std::vector<std::unique_ptr<mu::Parser>> parsers;
   double x = 0, y = 0, z = 0, layer = 0;
+  Vec2 planar;                              // current point in the slicing frame (sections)
   std::vector<double> d_now;                // current point's distance per sdf
   std::vector<std::vector<double>> d_block; // per sdf, distances over a block of points
   std::vector<double> paint_v, paint_w;     // FirstWins stack, sized to the longest channel
@@ -206,6 +236,13 @@ bool eval_field(const FieldSet::Impl& im, const CompiledField& f, Sampler::State
                 double& v, double& w) {
   switch (f.kind) {
     case Kind::Region: {
+      v = f.region.value;
+      if (f.section >= 0) {
+        const auto layer = static_cast<std::size_t>(s.layer);
+        w = im.sections[static_cast<std::size_t>(f.section)][layer].contains(s.planar) ? 1.0
+                                                                                      : 0.0;
+        return w > 0.0;
+      }
       const double d = s.d_now[static_cast<std::size_t>(f.sdf)];
       const double half = 0.5 * f.region.blend_mm;
       v = f.region.value;
@@ -300,6 +337,7 @@ void FieldSet::sample(std::size_t channel, std::span<const Vec3> pts, int layer,
       s.z = p.z;
       for (int g : ch.sdfs)
         s.d_now[static_cast<std::size_t>(g)] = s.d_block[static_cast<std::size_t>(g)][i];
+      if (!ch.sections.empty()) s.planar = im.on_plane(p, layer);
       double result = nominal;
       double v = 0.0, w = 0.0;
       switch (rule) {
@@ -353,6 +391,27 @@ void FieldSet::sample(std::size_t channel, std::span<const Vec3> pts, int layer,
       out[b + i] = result;
     }
   }
+}
+
+bool FieldSet::piecewise_constant(std::size_t channel) const {
+  return impl().channels.at(channel).piecewise_constant;
+}
+
+void FieldSet::section_crossings(std::size_t channel, Vec3 a, Vec3 b, int layer,
+                                 std::vector<double>& t) const {
+  const Impl& im = impl();
+  const CompiledChannel& ch = im.channels.at(channel);
+  if (ch.sections.empty()) return;
+  const Vec2 pa = im.on_plane(a, layer), pb = im.on_plane(b, layer);
+  for (int g : ch.sections)
+    im.sections[static_cast<std::size_t>(g)][static_cast<std::size_t>(layer)].crossings(pa, pb,
+                                                                                         t);
+}
+
+double FieldSet::finest_grid_voxel_mm() const {
+  double h = 0.0;
+  for (const SdfGrid& g : impl().sdfs) h = h == 0.0 ? g.voxel_mm() : std::min(h, g.voxel_mm());
+  return h;
 }
 
 void FieldSet::sample_sdf(const std::string& name, std::span<const Vec3> pts,
@@ -590,8 +649,12 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
               if (!(spec.blend_mm >= 0.0))
                 throw InputError("", path + ".blend_mm", "must be >= 0");
               const TriangleMesh* m = find_mesh(meshes, spec.mesh, path + ".mesh");
-              need_distance(needs, spec.mesh, m, -0.5 * spec.blend_mm, 0.5 * spec.blend_mm);
+              const bool sectioned = spec.blend_mm == 0.0 && options.sections &&
+                                     options.sections->parts.count(spec.mesh) > 0;
+              if (!sectioned)
+                need_distance(needs, spec.mesh, m, -0.5 * spec.blend_mm, 0.5 * spec.blend_mm);
               field_parts[c][i] = spec.mesh;
+              f.section = sectioned ? 0 : -1;  // resolved to an index once sections exist
             } else if constexpr (std::is_same_v<T, RampField>) {
               f.kind = Kind::Ramp;
               f.ramp = spec;
@@ -691,6 +754,23 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
 
 }  // namespace
 
+std::vector<std::string> parts_for_sections(
+    const std::vector<ChannelSpec>& channels,
+    const std::map<std::string, const TriangleMesh*>& meshes) {
+  std::set<std::string> names;
+  for (const ChannelSpec& ch : channels)
+    for (const FieldSpec& f : ch.fields)
+      if (const auto* r = std::get_if<RegionField>(&f.kind); r && r->blend_mm == 0.0)
+        names.insert(r->mesh);
+  std::vector<std::string> out;
+  for (const std::string& n : names) {
+    const auto it = meshes.find(n);
+    if (it != meshes.end() && it->second && analyze_topology(*it->second).closed())
+      out.push_back(n);
+  }
+  return out;
+}
+
 void check_field_set(const std::vector<ChannelSpec>& channels,
                      const std::map<std::string, const TriangleMesh*>& meshes,
                      const SdfSettings& settings, const std::string& build_part_name,
@@ -735,13 +815,47 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
     ++built;
   }
 
-  // Resolve part names to grid indices.
+  // Index the exact sections of the parts that section-evaluated regions refer to.
+  std::set<std::string> sectioned;
+  for (std::size_t c = 0; c < im->channels.size(); ++c)
+    for (std::size_t i = 0; i < im->channels[c].fields.size(); ++i)
+      if (im->channels[c].fields[i].section >= 0) sectioned.insert(field_parts[c][i]);
+  if (!sectioned.empty()) {
+    const PlanarSections& ps = *options.sections;
+    im->to_slicing = ps.to_slicing;
+    im->plane_z = ps.plane_z;
+    for (const std::string& name : sectioned) {
+      const std::vector<ExPolygons>& layers = ps.parts.at(name);
+      if (layers.size() != ps.plane_z.size())
+        throw InternalError("build_field_set: part '" + name + "' has " +
+                            std::to_string(layers.size()) + " sections for " +
+                            std::to_string(ps.plane_z.size()) + " planes");
+      std::vector<PlanarRegion> regions(layers.size());
+      for_each_range(layers.size(), [&](std::size_t b, std::size_t e) {
+        for (std::size_t l = b; l < e; ++l) regions[l] = PlanarRegion(layers[l]);
+      }, auto_policy(layers.size(), 8), 8);
+      SectionReport rep;
+      rep.mesh = name;
+      for (const PlanarRegion& r : regions) {
+        rep.layers += r.empty() ? 0 : 1;
+        rep.edges += r.edge_count();
+      }
+      im->section_names.push_back(name);
+      im->sections.push_back(std::move(regions));
+      im->report.sections.push_back(std::move(rep));
+    }
+  }
+
+  // Resolve part names to grid and section indices.
   for (std::size_t c = 0; c < im->channels.size(); ++c) {
     CompiledChannel& cc = im->channels[c];
-    std::set<int> used;
+    std::set<int> used, used_sections;
     for (std::size_t i = 0; i < cc.fields.size(); ++i) {
       CompiledField& f = cc.fields[i];
-      if (f.kind == Kind::Region || f.kind == Kind::Ramp) {
+      if (f.section >= 0) {
+        f.section = im->section_index(field_parts[c][i]);
+        used_sections.insert(f.section);
+      } else if (f.kind == Kind::Region || f.kind == Kind::Ramp) {
         f.sdf = im->sdf_index(field_parts[c][i]);
         used.insert(f.sdf);
       } else if (f.kind == Kind::Expression) {
@@ -754,7 +868,13 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
     }
     for (int g : used)
       if (g < 0) throw InternalError("build_field_set: unresolved distance grid");
+    for (int g : used_sections)
+      if (g < 0) throw InternalError("build_field_set: unresolved section");
     cc.sdfs.assign(used.begin(), used.end());
+    cc.sections.assign(used_sections.begin(), used_sections.end());
+    cc.piecewise_constant =
+        !cc.fields.empty() && std::all_of(cc.fields.begin(), cc.fields.end(),
+                                          [](const CompiledField& f) { return f.section >= 0; });
   }
   return FieldSet(std::move(im));
 }

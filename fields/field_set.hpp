@@ -57,15 +57,44 @@
 
 namespace vgrade::fields {
 
+/// Exact cross-sections of parts on a stack of planar layers, cut by the slicer at the planes
+/// the grader samples. A region field without a blend on such a part is evaluated from them
+/// (point in polygon) instead of a distance grid, and its boundary is found exactly; a part
+/// whose every use is such a region gets no grid at all. Samples on layer i must then lie on
+/// plane i (z = plane_z[i] in the slicing frame).
+struct PlanarSections {
+  Affine3 to_slicing;           ///< job frame → slicing frame (the layers' normal is +z)
+  std::vector<double> plane_z;  ///< per layer index: z of the sampling plane, slicing frame
+  /// Part name → one cross-section per layer (slicing frame; CCW contours, CW holes).
+  std::map<std::string, std::vector<ExPolygons>> parts;
+};
+
 struct FieldSetOptions {
   VoxelBudget budget;          ///< over all grids of the set
   bool widen_bands = true;     ///< widen bands to cover ramp ranges and region blends
+  /// Optional exact sections (see PlanarSections); must outlive build_field_set only.
+  /// check_field_set reads only which parts have them.
+  const PlanarSections* sections = nullptr;
+};
+
+/// A part evaluated from its exact sections.
+struct SectionReport {
+  std::string mesh;
+  std::size_t layers = 0;  ///< layers the part's section is not empty on
+  std::size_t edges = 0;   ///< boundary edges over all layers
 };
 
 struct FieldSetReport {
-  std::vector<SdfBuildReport> sdfs;   ///< one per distinct mesh, in sdf_names() order
-  std::vector<std::string> warnings;  ///< user-facing
+  std::vector<SdfBuildReport> sdfs;       ///< one per distinct mesh, in sdf_names() order
+  std::vector<SectionReport> sections;    ///< parts evaluated from sections, by name
+  std::vector<std::string> warnings;      ///< user-facing
 };
+
+/// The parts exact sections would serve: those a region field without a blend refers to,
+/// whose mesh is closed (an open mesh's sign comes from the grid's ray vote instead). Sorted.
+std::vector<std::string> parts_for_sections(
+    const std::vector<ChannelSpec>& channels,
+    const std::map<std::string, const TriangleMesh*>& meshes_by_part_name);
 
 class Sampler;
 
@@ -101,6 +130,17 @@ class FieldSet {
   /// ∇d of part `name` (central differences over one voxel; unit length in the band).
   void sample_sdf_gradient(const std::string& name, std::span<const Vec3> pts,
                            std::span<Vec3> out, Sampler& sampler) const;
+
+  /// True when every field of `channel` is evaluated from exact sections, so its value is
+  /// constant between the crossings section_crossings reports.
+  bool piecewise_constant(std::size_t channel) const;
+  /// Appends the parameters t in [0, 1] at which the segment a→b (job frame, on layer
+  /// `layer`'s plane) crosses the section boundary of any section-evaluated field of
+  /// `channel`; unsorted, possibly repeated. Nothing when the channel has none.
+  void section_crossings(std::size_t channel, Vec3 a, Vec3 b, int layer,
+                         std::vector<double>& t) const;
+  /// The finest voxel of the grids built (0 when there are none).
+  double finest_grid_voxel_mm() const;
 
   /// Convenience: parallel over chunks with one Sampler each.
   std::vector<double> sample_parallel(std::size_t channel, std::span<const Vec3> pts,

@@ -109,6 +109,9 @@ struct SdfSettings {
   double exterior_band_voxels = 3.0;
   double interior_band_voxels = 3.0;
   bool fill_interior = false;  ///< distances far inside (ramps deep into the part)
+  /// Evaluate regions without a blend on closed parts from their exact per-layer
+  /// cross-sections instead of a grid (see PlanarSections); false forces grids everywhere.
+  bool exact_sections = true;
   /// Per-mesh voxel size overriding voxel_mm (a fine grid for a small logo, a coarse one for a
   /// smooth ramp deep into a large part), keyed by part name.
   std::map<std::string, double> mesh_voxel_mm;

@@ -690,7 +690,8 @@ OutputSettings parse_output(const Context& ctx, const Json& j, const std::string
 fields::SdfSettings parse_sdf(const Context& ctx, const Json& j) {
   ObjectReader r(
       ctx, j, "fields",
-      {"voxel_mm", "band_voxels", "exterior_band_voxels", "interior_band_voxels", "fill_interior"});
+      {"voxel_mm", "band_voxels", "exterior_band_voxels", "interior_band_voxels", "fill_interior",
+       "exact_sections"});
   fields::SdfSettings s;
   s.voxel_mm = r.number("voxel_mm", s.voxel_mm, Range::closed(0.001, 100));
   // band_voxels sets both half-widths; the specific keys override it.
@@ -701,6 +702,7 @@ fields::SdfSettings parse_sdf(const Context& ctx, const Json& j) {
   s.interior_band_voxels =
       r.number("interior_band_voxels", s.interior_band_voxels, Range::closed(1, 1000));
   s.fill_interior = r.boolean("fill_interior", s.fill_interior);
+  s.exact_sections = r.boolean("exact_sections", s.exact_sections);
   return s;
 }
 

@@ -198,6 +198,12 @@ class FieldSetSampler : public ChannelSampler {
               std::span<double> out) override {
     set_.sample(map_[channel], points, layer, out, sampler_);
   }
+  void jumps(std::size_t channel, Vec3 a, Vec3 b, int layer, std::vector<double>& t) override {
+    set_.section_crossings(map_[channel], a, b, layer, t);
+  }
+  bool constant_between_jumps(std::size_t channel) override {
+    return set_.piecewise_constant(map_[channel]);
+  }
 
  private:
   const fields::FieldSet& set_;
@@ -320,9 +326,13 @@ std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 146959810
 
 /// Everything build_field_set depends on, as bytes.
 std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
-                          const std::string& build_name) {
+                          const std::string& build_name, const fields::PlanarSections& sections) {
   std::string k;
   key_str(k, build_name);
+  // Exact sections depend on the layer planes (the parts' bytes are keyed below).
+  for (const auto& [name, layers] : sections.parts) key_str(k, name);
+  key_bytes(k, &sections.to_slicing, sizeof sections.to_slicing);
+  for (double z : sections.plane_z) key_num(k, z);
   key_num(k, job.sdf.voxel_mm);
   key_num(k, job.sdf.exterior_band_voxels);
   key_num(k, job.sdf.interior_band_voxels);
@@ -484,9 +494,16 @@ void check_job(const Job& job, std::vector<std::string>* warnings) {
     throw InputError(job.source.string(), part_field(build_index, "mesh"),
                      "the build part gives no layers (flat or empty mesh?)");
   // Fields: compiled, files read and the voxel budget checked, without building a grid.
+  // Parts a run evaluates from exact sections need no grid (only their names are read here).
   attributed(job, "channels", [&] {
-    fields::check_field_set(job.channels, meshes_by_name(parts), job.sdf, build.name, {},
-                            warnings);
+    const auto meshes = meshes_by_name(parts);
+    fields::PlanarSections sections;
+    if (job.sdf.exact_sections)
+      for (const std::string& name : fields::parts_for_sections(job.channels, meshes))
+        sections.parts[name];
+    fields::FieldSetOptions options;
+    options.sections = &sections;
+    fields::check_field_set(job.channels, meshes, job.sdf, build.name, options, warnings);
     return 0;
   });
 }
@@ -553,16 +570,37 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
   std::shared_ptr<const fields::FieldSet> field_set;
   if (!graded_job_channels.empty()) {
     t0 = Clock::now();
+    const auto meshes = meshes_by_name(parts);
+    // Regions without a blend on closed parts are evaluated from exact cross-sections at the
+    // planes the grader samples (each layer's mid-height), with no distance grid.
+    fields::PlanarSections sections;
+    const std::vector<std::string> sectioned =
+        job.sdf.exact_sections ? fields::parts_for_sections(job.channels, meshes)
+                               : std::vector<std::string>{};
+    if (!sectioned.empty()) {
+      sections.to_slicing = stack.to_machine.inverse();
+      sections.plane_z.resize(stack.layers.size());
+      for (const LayerToolpaths& l : planned.layers)
+        sections.plane_z.at(static_cast<std::size_t>(l.index)) = l.z_mm - 0.5 * l.height_mm;
+    }
     auto build_fields = [&] {
-      const auto meshes = meshes_by_name(parts);
+      for (const std::string& name : sectioned) {
+        LayerStack cut = slice_mesh_at_layers(*meshes.at(name), stack, slice);
+        std::vector<ExPolygons>& layers = sections.parts[name];
+        for (Layer& l : cut.layers) layers.push_back(std::move(l.polygons));
+      }
+      fields::FieldSetOptions options;
+      options.sections = &sections;
       return std::make_shared<const fields::FieldSet>(attributed(job, "channels", [&] {
-        return fields::build_field_set(job.channels, meshes, job.sdf, build.name, {}, progress);
+        return fields::build_field_set(job.channels, meshes, job.sdf, build.name, options,
+                                       progress);
       }));
     };
+    for (const std::string& name : sectioned) sections.parts[name];  // keyed before cutting
     if (cache) {
       JobCache::Impl& c = cache->impl();
       field_set = cached<fields::FieldSet>(c.mutex, c.field_sets,
-                                           field_set_key(job, parts, build.name),
+                                           field_set_key(job, parts, build.name, sections),
                                            c.stats.field_set_hits, c.stats.field_set_builds,
                                            build_fields, &c.field_set_order, c.max_field_sets);
     } else {
@@ -584,7 +622,9 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
       go.channels.push_back(gc);
       map.push_back(*field_set->find_channel(job.channels[c].name));
     }
-    const double finest = job.sdf.finest_voxel_mm();
+    // Sampling resolves the finest grid built; sections need none (their jumps are exact).
+    const double grid_voxel = field_set->finest_grid_voxel_mm();
+    const double finest = grid_voxel > 0.0 ? grid_voxel : job.sdf.voxel_mm;
     go.sample_step_mm = std::max(1e-3, 0.5 * finest);
     go.min_segment_mm = job.process.min_segment_mm;
     go.locate_tolerance_mm = std::min(1e-3, 0.01 * finest);

@@ -19,8 +19,25 @@ class AnalyticSampler : public ChannelSampler {
   double inside = 1.5, outside = 1.0;
   double slope = 0.1;
   std::vector<int> kinds{0, 1};  ///< per graded channel: 0 sphere region, 1 ramp
+  bool exact_jumps = false;  ///< report the sphere's crossings (as exact sections do)
+  bool constant = false;     ///< and say the region channel is constant between them
+  std::size_t* samples = nullptr;  ///< counts points sampled, when set
+  void jumps(std::size_t channel, Vec3 a, Vec3 b, int, std::vector<double>& t) override {
+    if (!exact_jumps || kinds[channel] != 0) return;
+    // |a + t·d − c|² = r²
+    const Vec3 d = b - a, w = a - centre;
+    const double qa = dot(d, d), qb = 2 * dot(d, w), qc = dot(w, w) - radius * radius;
+    const double disc = qb * qb - 4 * qa * qc;
+    if (qa == 0.0 || disc < 0.0) return;
+    for (double r : {(-qb - std::sqrt(disc)) / (2 * qa), (-qb + std::sqrt(disc)) / (2 * qa)})
+      if (r >= 0.0 && r <= 1.0) t.push_back(r);
+  }
+  bool constant_between_jumps(std::size_t channel) override {
+    return constant && kinds[channel] == 0;
+  }
   void sample(std::size_t channel, std::span<const Vec3> pts, int,
               std::span<double> out) override {
+    if (samples) *samples += pts.size();
     for (std::size_t i = 0; i < pts.size(); ++i) {
       if (kinds[channel] == 0)
         out[i] = length(pts[i] - centre) < radius ? inside : outside;
@@ -91,6 +108,47 @@ TEST_CASE("a region splits a segment at its boundary", "[engine][grading]") {
   CHECK(report.channels[0].modulated_length_mm > 20.0);
   // Geometry is unchanged: the total deposition length is the same.
   CHECK(graded.deposition_length_mm() == Approx(tp.deposition_length_mm()).epsilon(1e-12));
+}
+
+TEST_CASE("known jumps split exactly, and a channel constant between them samples once each",
+          "[engine][grading][sections]") {
+  const Toolpaths tp = line_paths(1, 1);
+  GradeOptions opt;
+  opt.channels = {{0, 0.01, 0.0}};
+  opt.sample_step_mm = 0.5;
+  for (const bool constant : {false, true}) {
+    INFO((constant ? "constant between jumps" : "jumps merged into the samples"));
+    std::size_t samples = 0;
+    const ChannelSamplerFactory make = [&] {
+      auto s = std::make_unique<AnalyticSampler>();
+      s->kinds = {0};
+      s->exact_jumps = true;
+      s->constant = constant;
+      s->samples = &samples;
+      return std::unique_ptr<ChannelSampler>(std::move(s));
+    };
+    GradeReport report;
+    const Toolpaths graded = grade_toolpaths(tp, opt, make, &report);
+    const LayerToolpaths& l = graded.layers[0];
+    const Path& line = l.paths[0];
+    REQUIRE(line.count == 5);  // 0, 30, 40, 60, 100
+    // Exact, where bisection alone gets within locate_tolerance_mm (test above: 2e-3).
+    CHECK(l.points[line.first + 2].x == Approx(40.0).margin(1e-9));
+    CHECK(l.points[line.first + 3].x == Approx(60.0).margin(1e-9));
+    CHECK(l.channel(line.first + 1, 0) == 1.0f);
+    CHECK(l.channel(line.first + 2, 0) == 1.5f);
+    CHECK(l.channel(line.first + 3, 0) == 1.0f);
+    // The closed square x 40..60, y −5..5 (5 points): the radius-10 circle cuts the sides
+    // y = ±5 twice each and touches x = 40 and x = 60 (a double root; no split there).
+    CHECK(l.paths[2].count == 5 + 4);
+    if (constant) {
+      // One sample per interval: 3 on the line, 7 on the square (6 jumps, tangents included).
+      CHECK(samples == 3 + 7);
+      CHECK(report.samples == samples);
+    } else {
+      CHECK(samples > 100);  // the 0.5 mm base samples
+    }
+  }
 }
 
 TEST_CASE("lead moves set-point changes earlier along the path", "[engine][grading]") {

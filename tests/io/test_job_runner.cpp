@@ -21,10 +21,15 @@ using namespace vgrade;
 
 namespace {
 
+/// The wall job with every split kept; the leaf from a distance grid of `voxel_mm`, or from its
+/// exact sections when voxel_mm is 0.
 io::Job wall_job(double voxel_mm) {
   io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
   job.process.min_segment_mm = 0.0;  // keep every split where the field puts it
-  job.sdf.voxel_mm = voxel_mm;
+  if (voxel_mm > 0.0) {
+    job.sdf.voxel_mm = voxel_mm;
+    job.sdf.exact_sections = false;
+  }
   return job;
 }
 
@@ -107,7 +112,21 @@ OracleResult compare_with_exact(const io::JobResult& r, std::size_t leaf_index,
 
 }  // namespace
 
-TEST_CASE("emboss splits agree with exact polygon clipping within half a voxel",
+TEST_CASE("emboss splits from exact sections are the exact polygon clipping",
+          "[io][run][emboss]") {
+  const io::Job job = wall_job(0.0);
+  const io::JobResult r = io::compute_job(job);
+  REQUIRE(r.stack.layers.size() == 94);
+  const std::size_t leaf = static_cast<std::size_t>(job.find_part("leaf"));
+  const OracleResult o = compare_with_exact(r, leaf, 1e-6);
+  CHECK(o.change_points > 100);
+  CHECK(o.points_within_half_voxel_in_plane == o.change_points);
+  CHECK(o.crossings > 100);
+  CHECK(o.worst_point_error <= 1e-5);  // the mesh-distance query's own precision
+  CHECK(o.worst_layer_length_error <= 1e-6);
+}
+
+TEST_CASE("emboss splits from a distance grid agree with exact clipping within half a voxel",
           "[io][run][emboss]") {
   for (double voxel : {0.25, 0.1}) {
     INFO("voxel " << voxel);
