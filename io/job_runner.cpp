@@ -607,6 +607,7 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
       field_set = build_fields();
     }
     for (const std::string& w : field_set->report().warnings) summary.warnings.push_back(w);
+    result.fields = field_set;
     summary.timings.fields_s = seconds_since(t0);
 
     t0 = Clock::now();
@@ -678,6 +679,7 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
 
   RunReportInput ri{job,         stack,        result.planned,   graded,
                     result.plan, result.grade, summary.warnings, result.graded_channels};
+  if (result.fields) ri.fields = &result.fields->report();
   files.emplace_back("report.json", run_report_json(ri));
 
   if (options.previews) {

@@ -21,6 +21,7 @@
 #include "engine/layer_stack.hpp"
 #include "engine/path_planner.hpp"
 #include "engine/toolpath.hpp"
+#include "fields/field_set.hpp"
 #include "io/job_file.hpp"
 
 namespace vgrade::io {
@@ -69,6 +70,7 @@ struct JobResult {
   PlanReport plan;
   GradeReport grade;
   std::vector<std::string> graded_channels;  ///< names, in GradeReport::channels order
+  std::shared_ptr<const fields::FieldSet> fields;  ///< null when nothing is graded
   RunSummary summary;
 };
 

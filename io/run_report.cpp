@@ -116,6 +116,21 @@ std::string run_report_json(const RunReportInput& in) {
     j["regions"] = regions;
   }
 
+  // How each part a field reads was evaluated (no timings: the report is deterministic).
+  if (in.fields) {
+    ordered_json grids = ordered_json::array(), sections = ordered_json::array();
+    for (const fields::SdfBuildReport& g : in.fields->sdfs)
+      grids.push_back({{"part", g.mesh},
+                       {"voxel_mm", r6(g.voxel_mm)},
+                       {"exterior_band_mm", r6(g.exterior_band_mm)},
+                       {"interior_band_mm", r6(g.interior_band_mm)},
+                       {"active_voxels", g.active_voxels},
+                       {"sign", g.sign == fields::SignMethod::FloodFill ? "flood-fill" : "ray-vote"}});
+    for (const fields::SectionReport& s : in.fields->sections)
+      sections.push_back({{"part", s.mesh}, {"layers", s.layers}, {"edges", s.edges}});
+    j["fields"] = {{"grids", grids}, {"exact_sections", sections}};
+  }
+
   const ChannelSchema& schema = in.graded.channels;
   std::vector<int> decimals(schema.size(), 2);
   for (std::size_t c = 0; c < schema.size(); ++c)

@@ -11,6 +11,7 @@
 #include "engine/layer_stack.hpp"
 #include "engine/path_planner.hpp"
 #include "engine/toolpath.hpp"
+#include "fields/field_set.hpp"
 #include "io/job_file.hpp"
 
 namespace vgrade::io {
@@ -24,6 +25,8 @@ struct RunReportInput {
   const GradeReport& grade;
   const std::vector<std::string>& warnings;
   std::vector<std::string> graded_channels;  ///< names, in GradeReport::channels order
+  /// How the fields were evaluated: grids built and parts cut into exact sections.
+  const fields::FieldSetReport* fields = nullptr;
 };
 
 /// The report as JSON text (2-space indent, keys in a fixed order, trailing newline).
