@@ -15,6 +15,7 @@
 #include "io/gcode_reader.hpp"
 #include "io/job_file.hpp"
 #include "io/job_runner.hpp"
+#include "io/mesh_writer.hpp"
 #include "test_support.hpp"
 
 using namespace vgrade;
@@ -243,4 +244,55 @@ TEST_CASE("modulated length is the union over channels, not their sum", "[io][ru
   CHECK(one.summary.modulated_length_mm <= one.summary.deposition_length_mm + 1e-6);
   CHECK(two.summary.modulated_length_mm == Approx(one.summary.modulated_length_mm).epsilon(0.02));
   CHECK(two.summary.modulated_length_mm <= two.summary.deposition_length_mm + 1e-6);
+}
+
+TEST_CASE("exact sections and a fine grid agree on Benchy's curved hull and a tilted build",
+          "[io][run][emboss][sections]") {
+  // The leaf on the hull (a curved face) at the example's slicing, and the wall sliced along a
+  // tilted direction, where each layer's plane is not z = const in the machine frame.
+  for (const bool tilted : {false, true}) {
+    INFO((tilted ? "wall, slicing direction tilted 20 degrees" : "benchy hull"));
+    io::Job job = io::load_job(
+        test::source_path(tilted ? "examples/emboss-wall/job.json" : "examples/emboss-benchy/job.json"));
+    if (tilted) job.process.slicing_direction = normalized(Vec3{0, std::sin(0.35), std::cos(0.35)});
+    job.process.min_segment_mm = 0.0;
+    io::Job grid_job = job;
+    grid_job.sdf.exact_sections = false;
+    grid_job.sdf.voxel_mm = 0.1;
+    const io::JobResult exact = io::compute_job(job);
+    const io::JobResult grid = io::compute_job(grid_job);
+    REQUIRE(exact.fields);
+    CHECK(exact.fields->sdf_names().empty());
+    REQUIRE(exact.fields->report().sections.size() == 1);
+    CHECK(grid.fields->sdf_names() == std::vector<std::string>{"leaf"});
+    const double m_exact = exact.summary.modulated_length_mm;
+    const double m_grid = grid.summary.modulated_length_mm;
+    REQUIRE(m_exact > 100.0);
+    // Each of the exact crossings moves by well under a voxel in the grid.
+    const std::size_t pieces = exact.grade.channels.at(0).pieces;
+    CHECK(std::fabs(m_exact - m_grid) <= 0.05 * static_cast<double>(pieces));
+    CHECK(m_exact == Approx(m_grid).epsilon(0.01));
+  }
+}
+
+TEST_CASE("an open child falls back to a distance grid signed by ray votes", "[io][run][sections]") {
+  io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
+  const std::vector<io::PlacedPart> parts = io::load_and_place_parts(job, nullptr);
+  CHECK(fields::parts_for_sections(job.channels, io::meshes_by_name(parts)) ==
+        std::vector<std::string>{"leaf"});
+  // The placed leaf with a hole, as the job's leaf (already in place).
+  const std::size_t li = static_cast<std::size_t>(job.find_part("leaf"));
+  TriangleMesh leaf = parts.at(li).mesh;
+  leaf.faces.erase(leaf.faces.begin() + 100);
+  const auto dir = test::scratch_dir("open-child");
+  io::write_binary_stl(dir / "holed_leaf.stl", leaf);
+  job.parts[li].mesh = dir / "holed_leaf.stl";
+  job.parts[li].transform = {};
+  job.parts[li].place.reset();
+  const io::JobResult r = io::compute_job(job);
+  REQUIRE(r.fields);
+  CHECK(r.fields->report().sections.empty());
+  REQUIRE(r.fields->report().sdfs.size() == 1);
+  CHECK(r.fields->report().sdfs[0].sign == fields::SignMethod::RayVote);
+  CHECK(r.summary.modulated_length_mm > 4000.0);
 }
