@@ -82,6 +82,12 @@ void run_job(benchmark::State& state, const vgrade::io::Job& job, const std::str
 
 void BM_WallPlain(benchmark::State& s) { run_job(s, without_grading(load("emboss-wall")), "wall_plain"); }
 void BM_WallLeaf(benchmark::State& s) { run_job(s, load("emboss-wall"), "wall_leaf"); }
+/// The leaf from its 0.25 mm distance grid instead of its exact sections (the earlier method).
+void BM_WallLeafGrid(benchmark::State& s) {
+  vgrade::io::Job job = load("emboss-wall");
+  job.sdf.exact_sections = false;
+  run_job(s, job, "wall_leaf_grid");
+}
 void BM_BenchyPlain(benchmark::State& s) {
   run_job(s, without_grading(load("emboss-benchy")), "benchy_plain");
 }
@@ -95,6 +101,7 @@ void BM_BenchyLeaf(benchmark::State& s) { run_job(s, load("emboss-benchy"), "ben
 
 BENCHMARK(BM_WallPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_WallLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WallLeafGrid)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_BenchyPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeafRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
@@ -111,6 +118,7 @@ int main(int argc, char** argv) {
                   g_seconds[a], g_seconds[b]);
   };
   ratio("wall_leaf", "wall_plain");
+  ratio("wall_leaf_grid", "wall_plain");
   ratio("benchy_leaf", "benchy_plain");
   ratio("benchy_leaf_ramp", "benchy_plain");
   ratio("benchy_leaf_ramp_hull0.4", "benchy_plain");
