@@ -7,7 +7,8 @@
 /// Each field at a point yields a value v and a weight w in [0, 1]; it *contributes* when w > 0.
 /// - Region: v = value; w = 1 for d <= -blend/2, 0 for d >= +blend/2, and in between
 ///   shape((blend/2 - d) / blend) with shape = the field's Continuity. blend_mm = 0: w = 1 for
-///   d <= 0, else 0 (the surface counts as inside).
+///   d <= 0, else 0 (the surface counts as inside). Without a blend and with PlanarSections
+///   for its part, w = 1 inside the part's exact section on the layer's plane, else 0.
 /// - Ramp: t = (d - d_from) / (d_to - d_from); v = value_from + shape(t)·(value_to - value_from),
 ///   w = 1 for t in [0, 1]; outside, t is clamped to [0, 1] when `clamp`, else w = 0.
 ///   d_from == d_to is a step (t = 0 below, 1 at or above). An empty mesh = the build part.
