@@ -71,6 +71,14 @@ Toolpaths line_paths(int layers, int channels) {
   return tp;
 }
 
+/// One graded channel (schema slot, tolerance) sampled every `step_mm`, nothing else set.
+GradeOptions one_channel(std::size_t slot, double tolerance, double step_mm = 0.1) {
+  GradeOptions opt;
+  opt.channels = {{slot, tolerance, 0.0}};
+  opt.sample_step_mm = step_mm;
+  return opt;
+}
+
 ChannelSamplerFactory factory(std::vector<int> kinds = {0, 1}) {
   return [kinds] {
     auto s = std::make_unique<AnalyticSampler>();
@@ -83,9 +91,7 @@ ChannelSamplerFactory factory(std::vector<int> kinds = {0, 1}) {
 
 TEST_CASE("a region splits a segment at its boundary", "[engine][grading]") {
   const Toolpaths tp = line_paths(1, 1);
-  GradeOptions opt;
-  opt.channels = {{0, 0.01, 0.0}};
-  opt.sample_step_mm = 0.5;
+  const GradeOptions opt = one_channel(0, 0.01, 0.5);
   GradeReport report;
   const Toolpaths graded = grade_toolpaths(tp, opt, factory(), &report);
   const LayerToolpaths& l = graded.layers[0];
@@ -113,9 +119,7 @@ TEST_CASE("a region splits a segment at its boundary", "[engine][grading]") {
 TEST_CASE("known jumps split exactly, and a channel constant between them samples once each",
           "[engine][grading][sections]") {
   const Toolpaths tp = line_paths(1, 1);
-  GradeOptions opt;
-  opt.channels = {{0, 0.01, 0.0}};
-  opt.sample_step_mm = 0.5;
+  const GradeOptions opt = one_channel(0, 0.01, 0.5);
   for (const bool constant : {false, true}) {
     INFO((constant ? "constant between jumps" : "jumps merged into the samples"));
     std::size_t samples = 0;
@@ -166,8 +170,7 @@ TEST_CASE("lead moves set-point changes earlier along the path", "[engine][gradi
 TEST_CASE("pieces shorter than min_segment_mm merge instead of chattering",
           "[engine][grading]") {
   Toolpaths tp = line_paths(1, 1);
-  GradeOptions opt;
-  opt.channels = {{0, 0.01, 0.0}};
+  GradeOptions opt = one_channel(0, 0.01);
   opt.min_segment_mm = 25.0;  // longer than the 20 mm region
   GradeReport report;
   const Toolpaths graded = grade_toolpaths(tp, opt, factory(), &report);
@@ -181,9 +184,7 @@ TEST_CASE("pieces shorter than min_segment_mm merge instead of chattering",
 TEST_CASE("continuous fields stay within tolerance with fewer pieces than uniform",
           "[engine][grading]") {
   const Toolpaths tp = line_paths(3, 2);
-  GradeOptions opt;
-  opt.channels = {{1, 0.05, 0.0}};
-  opt.sample_step_mm = 0.25;
+  const GradeOptions opt = one_channel(1, 0.05, 0.25);
   GradeReport report;
   const Toolpaths graded = grade_toolpaths(tp, opt, factory({1}), &report);
   AnalyticSampler truth;
@@ -270,9 +271,7 @@ TEST_CASE("a set-point ramp turns a step into a staircase within tolerance steps
 TEST_CASE("a flat stretch keeps its exact value up to where the field leaves it",
           "[engine][grading]") {
   const Toolpaths tp = line_paths(1, 1);
-  GradeOptions opt;
-  opt.channels = {{0, 0.01, 0.0}};
-  opt.sample_step_mm = 0.5;
+  const GradeOptions opt = one_channel(0, 0.01, 0.5);
   GradeReport report;
   const Toolpaths graded = grade_toolpaths(tp, opt, factory({2}), &report);
   const LayerToolpaths& l = graded.layers[0];
