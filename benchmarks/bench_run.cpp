@@ -63,6 +63,29 @@ vgrade::io::Job benchy_leaf_and_coarse_ramp() {
   return job;
 }
 
+/// Benchy with the leaf plus a power halo ramped with distance from the leaf (1200 W on its
+/// surface to nominal 1000 W 2 mm away; no contribution further out). The leaf's grid is
+/// 0.2 mm: the halo's 10 W tolerance over a 200 W / 2 mm slope needs distances to 0.1 mm.
+vgrade::io::Job benchy_leaf_and_halo() {
+  vgrade::io::Job job = load("emboss-benchy");
+  vgrade::fields::ChannelSpec power;
+  power.name = "power_w";
+  power.unit = std::string{"W"};
+  power.nominal = 1000;
+  power.tolerance = 10;
+  vgrade::fields::RampField ramp;
+  ramp.mesh = "leaf";
+  ramp.d_from_mm = 0.0;
+  ramp.d_to_mm = 2.0;
+  ramp.value_from = 1200;
+  ramp.value_to = 1000;
+  ramp.clamp = false;
+  power.fields.push_back({"leaf halo", ramp});
+  job.channels.push_back(power);
+  job.sdf.mesh_voxel_mm["leaf"] = 0.2;
+  return job;
+}
+
 std::map<std::string, double> g_seconds;
 
 void run_job(benchmark::State& state, const vgrade::io::Job& job, const std::string& key) {
@@ -98,12 +121,16 @@ void BM_BenchyLeafCoarseRamp(benchmark::State& s) {
   run_job(s, benchy_leaf_and_coarse_ramp(), "benchy_leaf_ramp_hull0.4");
 }
 void BM_BenchyLeaf(benchmark::State& s) { run_job(s, load("emboss-benchy"), "benchy_leaf"); }
+void BM_BenchyLeafHalo(benchmark::State& s) {
+  run_job(s, benchy_leaf_and_halo(), "benchy_leaf_halo");
+}
 
 BENCHMARK(BM_WallPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_WallLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_WallLeafGrid)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_BenchyPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_BenchyLeafHalo)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeafRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeafCoarseRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
@@ -120,6 +147,7 @@ int main(int argc, char** argv) {
   ratio("wall_leaf", "wall_plain");
   ratio("wall_leaf_grid", "wall_plain");
   ratio("benchy_leaf", "benchy_plain");
+  ratio("benchy_leaf_halo", "benchy_plain");
   ratio("benchy_leaf_ramp", "benchy_plain");
   ratio("benchy_leaf_ramp_hull0.4", "benchy_plain");
   benchmark::Shutdown();

@@ -367,7 +367,8 @@ class PathGrader {
   }
 
   /// Replaces each located jump by a staircase over ramp_mm (at most half of either
-  /// neighbouring piece), with steps no larger than twice the tolerance.
+  /// neighbouring piece), with steps no larger than twice the tolerance, or fewer and taller
+  /// where min_segment_mm leaves no room for so many.
   void apply_ramp(std::size_t c, ChannelWork& w) {
     const GradedChannel& ch = options_.channels[c];
     if (ch.ramp_mm <= 0.0 || w.pieces.size() < 2) return;
@@ -383,8 +384,13 @@ class PathGrader {
           last ? 0.0
                : std::min({0.5 * ch.ramp_mm, 0.5 * (p.s1 - p.s0), 0.5 * (in[i + 1].s1 - p.s1)});
       const double delta = last ? 0.0 : in[i + 1].value - p.value;
-      const int steps =
+      int steps =
           static_cast<int>(std::max(1.0, std::ceil(std::fabs(delta) / (2.0 * ch.tolerance))));
+      // The steps − 1 intermediate pieces must each last min_segment_mm, or merge_short would
+      // take the ramp away again: fewer, taller steps where the controller cannot do more.
+      if (options_.min_segment_mm > 0.0 && half > 0.0)
+        steps = std::min(steps, static_cast<int>(std::floor(2.0 * half / options_.min_segment_mm *
+                                                                (1.0 + 1e-9))) + 1);
       if (last || !p.jump_end || half <= 0.0 || steps < 2) {
         out.push_back(p);
         next_start = p.s1;

@@ -61,6 +61,7 @@ struct GradedChannel {
   double latency_s = 0.0;        ///< and further by latency × the segment's speed
   double ramp_mm = 0.0;          ///< a located jump becomes a ramp over this length, centred
                                  ///< on the (led) boundary, in steps of at most 2·tolerance
+                                 ///< (fewer where min_segment_mm allows no more)
 };
 
 struct GradeOptions {

@@ -268,6 +268,40 @@ TEST_CASE("a set-point ramp turns a step into a staircase within tolerance steps
   CHECK(graded.deposition_length_mm() == Approx(tp.deposition_length_mm()).epsilon(1e-12));
 }
 
+TEST_CASE("a set-point ramp keeps its steps at least min_segment_mm long",
+          "[engine][grading]") {
+  const Toolpaths tp = line_paths(1, 1);
+  GradeOptions opt;
+  GradedChannel ch{0, 0.05, 0.0};
+  ch.ramp_mm = 4.0;
+  opt.channels = {ch};
+  // Tolerance alone asks for 4 intermediate steps of 1 mm; 1.5 mm pieces leave room for 2.
+  opt.min_segment_mm = 1.5;
+  const Toolpaths graded = grade_toolpaths(tp, opt, factory());
+  const LayerToolpaths& l = graded.layers[0];
+  const Path& line = l.paths[0];
+  std::vector<float> values;
+  std::vector<double> lengths;
+  for (std::uint32_t k = 0; k + 1 < line.count; ++k) {
+    const std::size_t i = line.first + k;
+    const float v = l.channel(i, 0);
+    const double len = length(l.points[i + 1] - l.points[i]);
+    if (!values.empty() && values.back() == v) {
+      lengths.back() += len;  // one piece over a path vertex
+    } else {
+      values.push_back(v);
+      lengths.push_back(len);
+    }
+  }
+  // 1.0, two steps up, 1.5, two steps down, 1.0.
+  REQUIRE(values.size() == 7);
+  CHECK(values[1] == Approx(1.0 + 0.5 / 3).epsilon(1e-6));
+  CHECK(values[2] == Approx(1.0 + 1.0 / 3).epsilon(1e-6));
+  CHECK(values[3] == 1.5f);
+  for (double len : lengths) CHECK(len >= 1.5 - 1e-9);
+  CHECK(lengths[1] == Approx(2.0));
+}
+
 TEST_CASE("a flat stretch keeps its exact value up to where the field leaves it",
           "[engine][grading]") {
   const Toolpaths tp = line_paths(1, 1);
