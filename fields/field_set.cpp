@@ -808,7 +808,8 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
       };
     }
     VoxelBudget one = options.budget;
-    im->sdfs.push_back(build_sdf(*n.mesh, st, name, &rep, sub, one));
+    im->sdfs.push_back(options.build_grid ? options.build_grid(*n.mesh, st, name, &rep, sub, one)
+                                          : build_sdf(*n.mesh, st, name, &rep, sub, one));
     im->sdf_names.push_back(name);
     for (const auto& w : rep.warnings) im->report.warnings.push_back(w);
     im->report.sdfs.push_back(std::move(rep));

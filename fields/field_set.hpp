@@ -42,6 +42,7 @@
 /// expressions get the SdfSettings band only.
 
 #include <cstddef>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -76,6 +77,12 @@ struct FieldSetOptions {
   /// Optional exact sections (see PlanarSections); must outlive build_field_set only.
   /// check_field_set reads only which parts have them.
   const PlanarSections* sections = nullptr;
+  /// Builds one part's grid with build_sdf's contract; empty = build_sdf itself. A cache
+  /// passes its own, so field sets that differ only in values share their grids.
+  std::function<SdfGrid(const TriangleMesh& mesh, const SdfSettings& settings,
+                        const std::string& name, SdfBuildReport* report,
+                        const ProgressFn& progress, const VoxelBudget& budget)>
+      build_grid;
 };
 
 /// A part evaluated from its exact sections.

@@ -244,6 +244,12 @@ struct JobCache::Impl {
   std::map<std::string, std::shared_future<std::shared_ptr<const fields::FieldSet>>> field_sets;
   std::deque<std::string> field_set_order;  // insertion order, for dropping the oldest
   std::size_t max_field_sets = 16;
+  struct Grid {
+    fields::SdfGrid grid;
+    fields::SdfBuildReport report;
+  };
+  std::map<std::string, std::shared_future<std::shared_ptr<const Grid>>> grids;
+  std::deque<std::string> grid_order;
   Stats stats;
 };
 
@@ -325,6 +331,20 @@ std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 146959810
 }
 
 /// Everything build_field_set depends on, as bytes.
+/// A placed mesh, by content: its name and two 64-bit hashes with different seeds.
+void key_mesh(std::string& k, const std::string& name, const TriangleMesh& mesh) {
+  key_str(k, name);
+  const std::size_t nv = mesh.vertices.size() * sizeof(Vec3);
+  const std::size_t nf = mesh.faces.size() * sizeof(mesh.faces[0]);
+  for (std::uint64_t seed : {14695981039346656037ull, 0x9e3779b97f4a7c15ull}) {
+    std::uint64_t h = fnv1a(mesh.vertices.data(), nv, seed);
+    h = fnv1a(mesh.faces.data(), nf, h);
+    key_bytes(k, &h, sizeof h);
+  }
+  const std::uint64_t counts[2] = {mesh.vertices.size(), mesh.faces.size()};
+  key_bytes(k, counts, sizeof counts);
+}
+
 std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
                           const std::string& build_name, const fields::PlanarSections& sections) {
   std::string k;
@@ -393,19 +413,19 @@ std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
     }
     k += '|';
   }
-  // The placed meshes, by content: two 64-bit hashes with different seeds per part.
-  for (const PlacedPart& p : parts) {
-    key_str(k, p.name);
-    const std::size_t nv = p.mesh.vertices.size() * sizeof(Vec3);
-    const std::size_t nf = p.mesh.faces.size() * sizeof(p.mesh.faces[0]);
-    for (std::uint64_t seed : {14695981039346656037ull, 0x9e3779b97f4a7c15ull}) {
-      std::uint64_t h = fnv1a(p.mesh.vertices.data(), nv, seed);
-      h = fnv1a(p.mesh.faces.data(), nf, h);
-      key_bytes(k, &h, sizeof h);
-    }
-    const std::uint64_t counts[2] = {p.mesh.vertices.size(), p.mesh.faces.size()};
-    key_bytes(k, counts, sizeof counts);
-  }
+  for (const PlacedPart& p : parts) key_mesh(k, p.name, p.mesh);
+  return k;
+}
+
+/// A distance grid's cache key: the part's name and mesh bytes and the grid's settings.
+std::string grid_key(const TriangleMesh& mesh, const fields::SdfSettings& st,
+                     const std::string& name) {
+  std::string k;
+  key_mesh(k, name, mesh);
+  key_num(k, st.voxel_mm);
+  key_num(k, st.exterior_band_voxels);
+  key_num(k, st.interior_band_voxels);
+  k += st.fill_interior ? '1' : '0';
   return k;
 }
 
@@ -591,6 +611,23 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
       }
       fields::FieldSetOptions options;
       options.sections = &sections;
+      if (cache) {
+        JobCache::Impl& c = cache->impl();
+        options.build_grid = [&c](const TriangleMesh& mesh, const fields::SdfSettings& st,
+                                  const std::string& name, fields::SdfBuildReport* report,
+                                  const ProgressFn& progress, const fields::VoxelBudget& budget) {
+          const auto entry = cached<JobCache::Impl::Grid>(
+              c.mutex, c.grids, grid_key(mesh, st, name), c.stats.grid_hits, c.stats.grid_builds,
+              [&] {
+                JobCache::Impl::Grid g;
+                g.grid = fields::build_sdf(mesh, st, name, &g.report, progress, budget);
+                return std::make_shared<const JobCache::Impl::Grid>(std::move(g));
+              },
+              &c.grid_order, 2 * c.max_field_sets);
+          if (report) *report = entry->report;
+          return entry->grid;
+        };
+      }
       return std::make_shared<const fields::FieldSet>(attributed(job, "channels", [&] {
         return fields::build_field_set(job.channels, meshes, job.sdf, build.name, options,
                                        progress);

@@ -74,8 +74,10 @@ struct JobResult {
   RunSummary summary;
 };
 
-/// Loaded meshes (keyed by file path) and built field sets (keyed by the channels, the SDF
-/// settings, the build part's name and the bytes of every placed part) shared between jobs,
+/// Loaded meshes (keyed by file path), built field sets (keyed by the channels, the SDF
+/// settings, the build part's name and the bytes of every placed part) and distance grids
+/// (keyed by the part's name and bytes and the grid's settings, so field sets that differ only
+/// in values share them; at most 2 × max_field_sets kept) shared between jobs,
 /// e.g. the variants of a batch. Thread-safe: concurrent compute_job calls may share one cache;
 /// a second caller asking for an entry being built waits for it. Entries live as long as the
 /// cache, except that at most `max_field_sets` field sets are kept (the oldest is dropped first;
@@ -86,6 +88,7 @@ class JobCache {
   struct Stats {
     std::size_t mesh_hits = 0, mesh_loads = 0;
     std::size_t field_set_hits = 0, field_set_builds = 0;
+    std::size_t grid_hits = 0, grid_builds = 0;  ///< distance grids, shared between field sets
   };
   struct Impl;
 

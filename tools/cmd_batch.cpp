@@ -125,7 +125,9 @@ void run(const BatchArgs& args, Context& ctx) {
       out += "  shared work: " + std::to_string(r.cache.mesh_loads) + " mesh loads (" +
              std::to_string(r.cache.mesh_hits) + " reused), " +
              std::to_string(r.cache.field_set_builds) + " field sets built (" +
-             std::to_string(r.cache.field_set_hits) + " reused)\n";
+             std::to_string(r.cache.field_set_hits) + " reused), " +
+             std::to_string(r.cache.grid_builds) + " distance grids built (" +
+             std::to_string(r.cache.grid_hits) + " reused)\n";
     for (const io::VariantRecord& v : r.records)
       if (v.status == io::VariantStatus::Failed)
         out += "  failed " + std::to_string(v.index) + " " + v.id + ": " + v.error + "\n";
@@ -155,7 +157,7 @@ void add_batch_command(CLI::App& app, Context& ctx) {
                   "Join OUTDIR/manifest.shard-*-of-N.json into OUTDIR/manifest.json");
   cmd->add_flag("--progress", args->progress, "Show progress even when stderr is not a terminal");
   cmd->add_flag("--no-cache", args->no_cache,
-                "Do not share loaded meshes and field sets between variants");
+                "Do not share loaded meshes, field sets and distance grids between variants");
   cmd->add_flag("--serial", args->serial, "Run variants one after another");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
   cmd->callback([args, &ctx] { run(*args, ctx); });

@@ -66,10 +66,13 @@ TEST_CASE("a batch writes one folder per variant and a manifest; a rerun skips t
   CHECK(r.failed == 0);
   CHECK(r.skipped == 0);
   // One mesh load and one field set per distinct channel setting (3 ramp values; the layer
-  // height does not change the fields).
+  // height does not change the fields), and the three share one distance grid (the ramp's
+  // values do not change the grid).
   CHECK(r.cache.mesh_loads == 1);
   CHECK(r.cache.field_set_builds == 3);
   CHECK(r.cache.field_set_hits == 3);
+  CHECK(r.cache.grid_builds == 1);
+  CHECK(r.cache.grid_hits == 2);
 
   const nlohmann::json m = read_json(out / "manifest.json");
   REQUIRE(m["variants"].size() == 6);
