@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <utility>
 
 #include "core/error.hpp"
 
@@ -114,6 +115,32 @@ PixelBox box_of(const Points& points, double pad, int width, int height) {
   return b;
 }
 
+/// The columns [first, second) of pixel row y (centre y + 0.5), within [lo, hi), whose centres
+/// can lie closer than `reach` to the segment a–b: per row only the capsule's span, not the
+/// segment's whole bounding box (a long diagonal line touches O(length) pixels, not
+/// O(length²)). A superset of the pixels in reach, so callers' per-pixel tests decide as before.
+std::pair<int, int> capsule_row(Vec2 a, Vec2 b, double reach, int y, int lo, int hi) {
+  if (!std::isfinite(a.x) || !std::isfinite(a.y) || !std::isfinite(b.x) || !std::isfinite(b.y))
+    return {0, 0};
+  const double r = reach + 1e-6;  // rounding margin: stay a superset
+  const double yc = y + 0.5, dy = b.y - a.y;
+  double ta = 0.0, tb = 1.0;
+  if (dy != 0.0) {
+    double t0 = (yc - r - a.y) / dy, t1 = (yc + r - a.y) / dy;
+    if (t0 > t1) std::swap(t0, t1);
+    ta = std::max(0.0, t0);
+    tb = std::min(1.0, t1);
+    if (ta > tb) return {0, 0};
+  } else if (std::fabs(yc - a.y) >= r) {
+    return {0, 0};
+  }
+  const double xa = a.x + (b.x - a.x) * ta, xb = a.x + (b.x - a.x) * tb;
+  const double first = std::floor(std::min(xa, xb) - r - 0.5);
+  const double last = std::ceil(std::max(xa, xb) + r - 0.5) + 1.0;
+  return {static_cast<int>(std::clamp(first, static_cast<double>(lo), static_cast<double>(hi))),
+          static_cast<int>(std::clamp(last, static_cast<double>(lo), static_cast<double>(hi)))};
+}
+
 }  // namespace
 
 View fit_view(Vec2 min_mm, Vec2 max_mm, int width_px, int height_px, int margin_px) {
@@ -184,13 +211,16 @@ void Canvas::accumulate_segment(std::vector<float>& coverage, int x0, int y0, in
                                 Vec2 b, double half_width) const {
   const std::array<Vec2, 2> ends{a, b};
   const PixelBox box = box_of(ends, half_width + 1.0, width(), height());
-  for (int y = std::max(box.y0, y0); y < std::min(box.y1, y0 + h); ++y)
-    for (int x = std::max(box.x0, x0); x < std::min(box.x1, x0 + w); ++x) {
+  for (int y = std::max(box.y0, y0); y < std::min(box.y1, y0 + h); ++y) {
+    const auto [xs, xe] = capsule_row(a, b, half_width + 0.5, y, std::max(box.x0, x0),
+                                      std::min(box.x1, x0 + w));
+    for (int x = xs; x < xe; ++x) {
       const double d = distance_to_segment({x + 0.5, y + 0.5}, a, b);
       const float c = static_cast<float>(std::clamp(half_width + 0.5 - d, 0.0, 1.0));
       float& slot = coverage[static_cast<std::size_t>(y - y0) * w + (x - x0)];
       slot = std::max(slot, c);
     }
+  }
 }
 
 void Canvas::blend_coverage(const std::vector<float>& coverage, int x0, int y0, int w, int h,
@@ -211,8 +241,9 @@ void Canvas::draw_line(Vec2 a, Vec2 b, double width_px, Rgb color) {
   const double len2 = dot(ab, ab);
   const double inv_len2 = len2 > 0 ? 1.0 / len2 : 0.0;
   const double reach = half + 0.5;  // beyond this distance the coverage is 0
-  for (int y = box.y0; y < box.y1; ++y)
-    for (int x = box.x0; x < box.x1; ++x) {
+  for (int y = box.y0; y < box.y1; ++y) {
+    const auto [xs, xe] = capsule_row(a, b, reach, y, box.x0, box.x1);
+    for (int x = xs; x < xe; ++x) {
       const Vec2 ap{x + 0.5 - a.x, y + 0.5 - a.y};
       const double t = std::clamp(dot(ap, ab) * inv_len2, 0.0, 1.0);
       const Vec2 off = ap - ab * t;
@@ -220,6 +251,7 @@ void Canvas::draw_line(Vec2 a, Vec2 b, double width_px, Rgb color) {
       if (!(d2 < reach * reach)) continue;
       blend_pixel(x, y, color, std::min(reach - std::sqrt(d2), 1.0));
     }
+  }
 }
 
 void Canvas::draw_polyline(std::span<const Vec2> points, double width_px, Rgb color, bool closed) {
