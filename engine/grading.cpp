@@ -204,10 +204,10 @@ class PathGrader {
     jump_points_.clear();
     jump_s_.clear();
     for (double s : jumps_)
-      for (double q : {std::max(0.0, s - half), std::min(total, s + half)}) {
-        jump_s_.push_back(q);
-        jump_points_.push_back(geometry.machine_at(q));
-      }
+      for (double q : {std::max(0.0, s - half), std::min(total, s + half)}) jump_s_.push_back(q);
+    // Two jumps closer than locate_tolerance_mm interleave their pairs.
+    std::sort(jump_s_.begin(), jump_s_.end());
+    for (double q : jump_s_) jump_points_.push_back(geometry.machine_at(q));
     jump_values_.assign(jump_points_.size(), 0.0);
     sampler_.sample(c, jump_points_, layer_, jump_values_);
     stats_.samples += jump_points_.size();
@@ -384,13 +384,15 @@ class PathGrader {
           last ? 0.0
                : std::min({0.5 * ch.ramp_mm, 0.5 * (p.s1 - p.s0), 0.5 * (in[i + 1].s1 - p.s1)});
       const double delta = last ? 0.0 : in[i + 1].value - p.value;
-      int steps =
-          static_cast<int>(std::max(1.0, std::ceil(std::fabs(delta) / (2.0 * ch.tolerance))));
-      // The steps − 1 intermediate pieces must each last min_segment_mm, or merge_short would
-      // take the ramp away again: fewer, taller steps where the controller cannot do more.
+      double wanted = std::max(1.0, std::ceil(std::fabs(delta) / (2.0 * ch.tolerance)));
+      // The steps − 1 intermediate pieces must each last longer than min_segment_mm, or
+      // merge_short would take the ramp away again: fewer, taller steps where the controller
+      // cannot do more. (Strictly longer: a step exactly min_segment_mm long can come out a
+      // rounding unit short.)
       if (options_.min_segment_mm > 0.0 && half > 0.0)
-        steps = std::min(steps, static_cast<int>(std::floor(2.0 * half / options_.min_segment_mm *
-                                                                (1.0 + 1e-9))) + 1);
+        wanted = std::min(
+            wanted, std::floor(2.0 * half / options_.min_segment_mm * (1.0 - 1e-9)) + 1.0);
+      const int steps = static_cast<int>(std::clamp(wanted, 1.0, 1e6));
       if (last || !p.jump_end || half <= 0.0 || steps < 2) {
         out.push_back(p);
         next_start = p.s1;

@@ -82,7 +82,11 @@ void PlanarRegion::crossings(Vec2 a, Vec2 b, std::vector<double>& out) const {
       std::max(a.y, b.y) < min_y_ || std::min(a.y, b.y) > max_y_)
     return;
   const Vec2 d = b - a;
-  // Intersection parameter of the segment with edge e, or a negative value for none.
+  // Whether the segment meets edge e, and where (t along the segment). Both parameters get a
+  // little slack: through a ring vertex, or with a segment end on an edge, rounding can put
+  // the hit a hair outside both neighbouring edges or both segments, and a missed crossing
+  // would leave a whole interval with a wrong value; a hit reported twice is merged later.
+  constexpr double kSlack = 1e-9;
   auto hit = [&](const Edge& e, double& t) {
     const Vec2 f = e.q - e.p;
     const double den = cross(d, f);
@@ -90,7 +94,9 @@ void PlanarRegion::crossings(Vec2 a, Vec2 b, std::vector<double>& out) const {
     const Vec2 w = e.p - a;
     t = cross(w, f) / den;
     const double u = cross(w, d) / den;
-    return t >= 0.0 && t <= 1.0 && u >= 0.0 && u <= 1.0;
+    if (!(t >= -kSlack && t <= 1.0 + kSlack && u >= -kSlack && u <= 1.0 + kSlack)) return false;
+    t = std::clamp(t, 0.0, 1.0);
+    return true;
   };
   const double sa = sweep(a), sb = sweep(b);
   const std::size_t first = band_of(std::min(sa, sb)), last = band_of(std::max(sa, sb));

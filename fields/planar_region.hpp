@@ -36,7 +36,9 @@ class PlanarRegion {
   bool contains(Vec2 p) const;
 
   /// Appends the parameters t in [0, 1] at which the segment a + t·(b − a) crosses or touches
-  /// the boundary, unsorted; a crossing through a ring vertex may be reported once per edge.
+  /// the boundary, unsorted; a crossing through a ring vertex may be reported once per edge,
+  /// and one within a relative 1e-9 of a vertex or a segment end is reported rather than
+  /// missed.
   void crossings(Vec2 a, Vec2 b, std::vector<double>& t) const;
 
  private:

@@ -419,9 +419,11 @@ std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
 
 /// A distance grid's cache key: the part's name and mesh bytes and the grid's settings.
 std::string grid_key(const TriangleMesh& mesh, const fields::SdfSettings& st,
-                     const std::string& name) {
+                     const std::string& name, const fields::VoxelBudget& budget) {
   std::string k;
   key_mesh(k, name, mesh);
+  key_bytes(k, &budget.max_voxels, sizeof budget.max_voxels);
+  key_bytes(k, &budget.max_bytes, sizeof budget.max_bytes);
   key_num(k, st.voxel_mm);
   key_num(k, st.exterior_band_voxels);
   key_num(k, st.interior_band_voxels);
@@ -617,7 +619,7 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
                                   const std::string& name, fields::SdfBuildReport* report,
                                   const ProgressFn& progress, const fields::VoxelBudget& budget) {
           const auto entry = cached<JobCache::Impl::Grid>(
-              c.mutex, c.grids, grid_key(mesh, st, name), c.stats.grid_hits, c.stats.grid_builds,
+              c.mutex, c.grids, grid_key(mesh, st, name, budget), c.stats.grid_hits, c.stats.grid_builds,
               [&] {
                 JobCache::Impl::Grid g;
                 g.grid = fields::build_sdf(mesh, st, name, &g.report, progress, budget);

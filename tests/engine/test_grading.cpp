@@ -302,6 +302,37 @@ TEST_CASE("a set-point ramp keeps its steps at least min_segment_mm long",
   CHECK(lengths[1] == Approx(2.0));
 }
 
+TEST_CASE("a set-point ramp survives when its steps fit min_segment_mm exactly",
+          "[engine][grading]") {
+  // ramp 1 mm centred on x = 40, tolerance asks for 5 steps (1.0 → 1.5 by 0.1): with
+  // min_segment 0.25 (exactly 4 fit in the 1 mm) or 0.2 (5 fit) every intermediate step must
+  // stay, at least min_segment_mm long.
+  const Toolpaths tp = line_paths(1, 1);
+  for (const double min_seg : {0.2, 0.25, 1.0 / 3.0, 0.5}) {
+    INFO("min_segment_mm " << min_seg);
+    GradeOptions opt;
+    GradedChannel ch{0, 0.05, 0.0};
+    ch.ramp_mm = 1.0;
+    opt.channels = {ch};
+    opt.min_segment_mm = min_seg;
+    const Toolpaths graded = grade_toolpaths(tp, opt, factory());
+    const LayerToolpaths& l = graded.layers[0];
+    const Path& line = l.paths[0];
+    std::size_t intermediate = 0;
+    for (std::uint32_t k = 0; k + 1 < line.count; ++k) {
+      const std::size_t i = line.first + k;
+      const float v = l.channel(i, 0);
+      if (v > 1.0f && v < 1.5f) {
+        ++intermediate;
+        CHECK(length(l.points[i + 1] - l.points[i]) > min_seg - 1e-9);
+      }
+    }
+    // Up and down: the steps that fit strictly, on both sides.
+    const double fit = std::floor(1.0 / min_seg * (1.0 - 1e-9));
+    CHECK(intermediate == 2 * static_cast<std::size_t>(std::min(4.0, fit)));
+  }
+}
+
 TEST_CASE("a flat stretch keeps its exact value up to where the field leaves it",
           "[engine][grading]") {
   const Toolpaths tp = line_paths(1, 1);

@@ -115,6 +115,36 @@ TEST_CASE("planar region queries equal brute force over every edge on random reg
   }
 }
 
+TEST_CASE("segments through ring vertices, or ending on an edge, never miss the crossing",
+          "[fields][sections][property]") {
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), r(0.01, 0.5);
+  ExPolygons region(1);
+  region[0].contour = star(rng, {0, 0}, 6, 10, 500, 1.0, 1.0, false);
+  region[0].holes.push_back(star(rng, {0, 0}, 2, 4, 253, 1.0, 1.0, true));
+  const PlanarRegion index(region);
+  const auto edges = all_edges(region);
+  std::size_t differing = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const Vec2 v = edges[static_cast<std::size_t>(k) % edges.size()].first;
+    const double ang = M_PI * u(rng), len = r(rng);
+    const Vec2 dir{std::cos(ang), std::sin(ang)};
+    const Vec2 a = v - dir * len, b = v + dir * len;
+    if (index.contains(a) == index.contains(b)) continue;
+    ++differing;
+    // Straight through the vertex ...
+    std::vector<double> t;
+    index.crossings(a, b, t);
+    REQUIRE_FALSE(t.empty());
+    // ... and as two segments that meet on it.
+    t.clear();
+    index.crossings(a, v, t);
+    index.crossings(v, b, t);
+    REQUIRE_FALSE(t.empty());
+  }
+  CHECK(differing > 1000);
+}
+
 TEST_CASE("a ray through a ring vertex counts once", "[fields][sections]") {
   // A diamond: a horizontal line through its left and right vertices.
   const ExPolygons diamond{{{{0, -1}, {1, 0}, {0, 1}, {-1, 0}}, {}}};
