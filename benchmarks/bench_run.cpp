@@ -55,8 +55,9 @@ vgrade::io::Job benchy_leaf_and_ramp() {
   return job;
 }
 
-/// The same with the hull's grid at 0.4 mm (the leaf keeps 0.1 mm): a smooth 2 mm ramp needs no
-/// finer grid (trilinear error on a surface of radius R is about h²/8R, ~0.001 mm here).
+/// The same with the hull's grid at 0.4 mm: faster, not free. Against the 0.1 mm grid the power
+/// differs by more than twice the 10 W tolerance on 3.7 % of the path (worst 128 W, at
+/// Benchy's sharp edges, where trilinear distance is least exact).
 vgrade::io::Job benchy_leaf_and_coarse_ramp() {
   vgrade::io::Job job = benchy_leaf_and_ramp();
   job.sdf.mesh_voxel_mm[job.build_part().name] = 0.4;
@@ -64,8 +65,9 @@ vgrade::io::Job benchy_leaf_and_coarse_ramp() {
 }
 
 /// Benchy with the leaf plus a power halo ramped with distance from the leaf (1200 W on its
-/// surface to nominal 1000 W 2 mm away; no contribution further out). The leaf's grid is
-/// 0.2 mm: the halo's 10 W tolerance over a 200 W / 2 mm slope needs distances to 0.1 mm.
+/// surface to nominal 1000 W 2 mm away; no contribution further out), the leaf's grid at
+/// 0.2 mm. Against a 0.1 mm grid the halo's power differs by more than twice its 10 W
+/// tolerance on 6 % of its 2.5 m (15 % at 0.4 mm).
 vgrade::io::Job benchy_leaf_and_halo() {
   vgrade::io::Job job = load("emboss-benchy");
   vgrade::fields::ChannelSpec power;
