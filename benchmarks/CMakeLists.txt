@@ -8,8 +8,9 @@ foreach(src ${VGRADE_BENCH_SOURCES})
   vgrade_target_options(${name})
 endforeach()
 
-# Command-line helpers of benchmarks/compare_peers.sh (G-code statistics and layer pictures).
-foreach(name gcode_stats gcode_layers_png)
+# Command-line helpers: G-code statistics and layer pictures (benchmarks/compare_peers.sh), and
+# the difference of a graded word between two programs (gcode_compare).
+foreach(name gcode_stats gcode_layers_png gcode_compare)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE vgrade::io vgrade::engine vgrade::core)
   vgrade_target_options(${name})
