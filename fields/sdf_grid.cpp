@@ -4,10 +4,14 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
+#include <fstream>
+#include <sstream>
 #include <cmath>
 #include <limits>
 
 #include <openvdb/openvdb.h>
+#include <openvdb/io/Stream.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -27,6 +31,24 @@ void ensure_openvdb_initialized() {
     return true;
   }();
   (void)done;
+}
+
+std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std::string& name,
+                                         double h, double exterior_mm, double interior_mm) {
+  auto impl = std::make_shared<SdfGrid::Impl>();
+  impl->grid = std::move(grid);
+  impl->name = name;
+  impl->voxel_mm = h;
+  impl->exterior_band_mm = exterior_mm;
+  impl->interior_band_mm = interior_mm;
+  impl->active_voxels = impl->grid->activeVoxelCount();
+  impl->memory_bytes = impl->grid->memUsage();
+  const openvdb::CoordBBox ab = impl->grid->evalActiveVoxelBoundingBox();
+  if (!ab.empty()) {
+    impl->active_bbox.extend({ab.min().x() * h, ab.min().y() * h, ab.min().z() * h});
+    impl->active_bbox.extend({ab.max().x() * h, ab.max().y() * h, ab.max().z() * h});
+  }
+  return impl;
 }
 
 // Forwards OpenVDB's progress into the ProgressFn; once cancelled, stays cancelled.
@@ -373,25 +395,155 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
   if (interrupter.cancelled() || !grid) throw InputError("", name, "cancelled");
   grid->setName(name);
 
-  auto impl = std::make_shared<SdfGrid::Impl>();
-  impl->grid = grid;
-  impl->name = name;
-  impl->voxel_mm = h;
-  impl->exterior_band_mm = report.exterior_band_mm;
-  impl->interior_band_mm = report.interior_band_mm;
-  impl->active_voxels = grid->activeVoxelCount();
-  impl->memory_bytes = grid->memUsage();
-  const openvdb::CoordBBox ab = grid->evalActiveVoxelBoundingBox();
-  if (!ab.empty()) {
-    impl->active_bbox.extend({ab.min().x() * h, ab.min().y() * h, ab.min().z() * h});
-    impl->active_bbox.extend({ab.max().x() * h, ab.max().y() * h, ab.max().z() * h});
-  }
+  auto impl = make_impl(grid, name, h, report.exterior_band_mm, report.interior_band_mm);
   report.active_voxels = impl->active_voxels;
   report.memory_bytes = impl->memory_bytes;
   report.build_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (report_out) *report_out = std::move(report);
   return SdfGrid(std::move(impl));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Grid files (a cache between runs). The report travels as grid metadata.
+
+namespace {
+
+constexpr const char* kFormat = "vgrade-sdf-1";
+
+std::uint64_t fnv1a64(const std::string& bytes) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (const char c : bytes) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+}  // namespace
+
+void write_sdf_file(const SdfGrid& grid, const SdfBuildReport& report,
+                    const std::filesystem::path& path) {
+  ensure_openvdb_initialized();
+  // A shallow copy shares the (immutable) tree; the metadata goes on the copy only.
+  openvdb::FloatGrid::Ptr copy = grid.impl().grid->copy();
+  copy->insertMeta("vgrade_format", openvdb::StringMetadata(kFormat));
+  copy->insertMeta("vgrade_mesh", openvdb::StringMetadata(report.mesh));
+  copy->insertMeta("vgrade_voxel_mm", openvdb::DoubleMetadata(grid.voxel_mm()));
+  copy->insertMeta("vgrade_exterior_band_mm", openvdb::DoubleMetadata(report.exterior_band_mm));
+  copy->insertMeta("vgrade_interior_band_mm", openvdb::DoubleMetadata(report.interior_band_mm));
+  copy->insertMeta("vgrade_sign", openvdb::Int32Metadata(static_cast<int>(report.sign)));
+  copy->insertMeta("vgrade_interior_filled", openvdb::BoolMetadata(report.interior_filled));
+  const MeshTopologyReport& t = report.topology;
+  for (const auto& [key, value] :
+       {std::pair{"vgrade_triangles", t.triangles}, {"vgrade_degenerate_faces", t.degenerate_faces},
+        {"vgrade_boundary_edges", t.boundary_edges},
+        {"vgrade_non_manifold_edges", t.non_manifold_edges},
+        {"vgrade_inconsistent_edges", t.inconsistent_edges},
+        {"vgrade_estimated_voxels", static_cast<std::size_t>(report.estimated_voxels)}})
+    copy->insertMeta(key, openvdb::Int64Metadata(static_cast<openvdb::Int64>(value)));
+  std::string warnings;
+  for (const std::string& w : report.warnings) warnings += w + '\n';
+  copy->insertMeta("vgrade_warnings", openvdb::StringMetadata(warnings));
+
+  // The file: a line "vgrade-sdf-1 <payload bytes> <FNV-1a of the payload>", then the grid as
+  // an OpenVDB stream. The header lets a reader reject a truncated, spoiled or foreign file
+  // before OpenVDB parses it (OpenVDB can take minutes on a truncated stream).
+  std::ostringstream payload_stream(std::ios::binary);
+  try {
+    openvdb::io::Stream(payload_stream).write(openvdb::GridCPtrVec{copy});
+  } catch (const std::exception& e) {
+    throw InputError(path.string(), "", std::string("cannot encode the grid: ") + e.what());
+  }
+  const std::string payload = payload_stream.str();
+  const std::string header = std::string(kFormat) + " " + std::to_string(payload.size()) + " " +
+                             std::to_string(fnv1a64(payload)) + "\n";
+
+  // Unique in the folder per writer: concurrent runs may write the same grid.
+  const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
+  std::filesystem::path tmp = path;
+  tmp += ".tmp." + std::to_string(stamp) + "." +
+         std::to_string(reinterpret_cast<std::uintptr_t>(&copy));
+  std::error_code ec;
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << header << payload;
+    out.close();
+    if (!out) {
+      std::filesystem::remove(tmp, ec);
+      throw InputError(path.string(), "", "cannot write the grid file");
+    }
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw InputError(path.string(), "", "cannot write the grid: " + ec.message());
+  }
+}
+
+std::string openvdb_version() { return openvdb::getLibraryVersionString(); }
+
+std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuildReport* report) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return std::nullopt;
+  ensure_openvdb_initialized();
+  try {
+    std::ifstream in(path, std::ios::binary);
+    std::string format;
+    std::size_t size = 0;
+    std::uint64_t hash = 0;
+    if (!(in >> format >> size >> hash) || format != kFormat || in.get() != '\n')
+      return std::nullopt;
+    const auto file_size = std::filesystem::file_size(path, ec);
+    if (ec || file_size != static_cast<std::uintmax_t>(in.tellg()) + size) return std::nullopt;
+    std::string payload(size, '\0');
+    if (!in.read(payload.data(), static_cast<std::streamsize>(size)) || fnv1a64(payload) != hash)
+      return std::nullopt;
+    std::istringstream payload_stream(payload, std::ios::binary);
+    openvdb::io::Stream stream(payload_stream);
+    openvdb::GridPtrVecPtr grids = stream.getGrids();
+    if (!grids || grids->size() != 1) return std::nullopt;
+    openvdb::FloatGrid::Ptr grid = openvdb::gridPtrCast<openvdb::FloatGrid>(grids->front());
+    if (!grid || grid->metaValue<std::string>("vgrade_format") != kFormat) return std::nullopt;
+    SdfBuildReport r;
+    r.mesh = grid->metaValue<std::string>("vgrade_mesh");
+    r.voxel_mm = grid->metaValue<double>("vgrade_voxel_mm");
+    r.exterior_band_mm = grid->metaValue<double>("vgrade_exterior_band_mm");
+    r.interior_band_mm = grid->metaValue<double>("vgrade_interior_band_mm");
+    const int sign = grid->metaValue<openvdb::Int32>("vgrade_sign");
+    if (sign != static_cast<int>(SignMethod::FloodFill) &&
+        sign != static_cast<int>(SignMethod::RayVote))
+      return std::nullopt;
+    r.sign = static_cast<SignMethod>(sign);
+    r.interior_filled = grid->metaValue<bool>("vgrade_interior_filled");
+    auto count = [&](const char* key) {
+      return static_cast<std::size_t>(std::max<openvdb::Int64>(0, grid->metaValue<openvdb::Int64>(key)));
+    };
+    r.topology.triangles = count("vgrade_triangles");
+    r.topology.degenerate_faces = count("vgrade_degenerate_faces");
+    r.topology.boundary_edges = count("vgrade_boundary_edges");
+    r.topology.non_manifold_edges = count("vgrade_non_manifold_edges");
+    r.topology.inconsistent_edges = count("vgrade_inconsistent_edges");
+    r.estimated_voxels = count("vgrade_estimated_voxels");
+    const std::string warnings = grid->metaValue<std::string>("vgrade_warnings");
+    for (std::size_t b = 0, e; b < warnings.size(); b = e + 1) {
+      e = warnings.find('\n', b);
+      if (e == std::string::npos) e = warnings.size();
+      r.warnings.push_back(warnings.substr(b, e - b));
+    }
+    // The grid as written, with a uniform voxel of the recorded size.
+    const openvdb::Vec3d vs = grid->voxelSize();
+    if (!(r.voxel_mm > 0.0) || vs[0] != r.voxel_mm || vs[1] != r.voxel_mm || vs[2] != r.voxel_mm)
+      return std::nullopt;
+    auto impl = make_impl(grid, grid->getName(), r.voxel_mm, r.exterior_band_mm,
+                          r.interior_band_mm);
+    r.active_voxels = impl->active_voxels;
+    r.memory_bytes = impl->memory_bytes;
+    if (report) *report = std::move(r);
+    return SdfGrid(std::move(impl));
+  } catch (...) {
+    return std::nullopt;  // unreadable or foreign: the caller builds the grid
+  }
 }
 
 }  // namespace vgrade::fields

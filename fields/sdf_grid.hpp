@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -127,5 +128,20 @@ class SdfGrid {
 SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const std::string& name,
                   SdfBuildReport* report = nullptr, const ProgressFn& progress = {},
                   const VoxelBudget& budget = {});
+
+/// Writes `grid` and its build report to a grid file at `path`: a one-line header (format tag,
+/// payload size, FNV-1a hash) and the grid as an OpenVDB stream with the report as metadata.
+/// Written through a temporary name in the same folder and renamed, so a reader never sees
+/// half a file. Throws InputError naming the path when it cannot be written.
+void write_sdf_file(const SdfGrid& grid, const SdfBuildReport& report,
+                    const std::filesystem::path& path);
+
+/// Reads what write_sdf_file wrote: the same grid (bit for bit) and report (build_seconds 0).
+/// Any failure (missing, truncated, spoiled, another format) is nullopt, never an error: the
+/// caller builds the grid instead. The header is checked before OpenVDB parses anything.
+std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuildReport* report);
+
+/// The OpenVDB library version ("10.0.1"), for keys of files it wrote.
+std::string openvdb_version();
 
 }  // namespace vgrade::fields

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
@@ -151,6 +152,9 @@ VariantRecord run_variant(const Sweep& sweep, const SweepVariant& variant,
       return rec;
     }
 
+    // Without sharing, a grid folder still serves each variant on its own.
+    std::optional<JobCache> own;
+    if (!cache && !options.grid_cache_dir.empty()) cache = &own.emplace(1, options.grid_cache_dir);
     JobResult result = compute_job(job, {}, cache);
     remove_quietly(temp_dir);  // left over from an interrupted run
     RunOptions ro;
@@ -254,7 +258,7 @@ BatchResult run_batch(const Sweep& sweep, const BatchOptions& options) {
 
   BatchResult result;
   result.records.resize(mine.size());
-  JobCache cache(options.max_cached_field_sets);
+  JobCache cache(options.max_cached_field_sets, options.grid_cache_dir);
   FileHashes hashes;
   std::mutex progress_mutex;
   std::size_t done = 0, failed = 0, skipped = 0;

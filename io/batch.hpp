@@ -67,6 +67,9 @@ struct BatchOptions {
   Shard shard;
   bool use_cache = true;                   ///< share meshes and field sets between variants
   std::size_t max_cached_field_sets = 16;  ///< memory bound of the sharing (oldest dropped)
+  /// Folder of distance grids kept between processes (see JobCache); empty = none. Used with
+  /// or without use_cache.
+  std::filesystem::path grid_cache_dir;
   bool parallel = true;                    ///< run variants concurrently (else one after another)
   /// Mixed into every input hash, e.g. "vgrade 0.3.0": a different build reruns every variant.
   std::string hash_salt;

@@ -250,11 +250,14 @@ struct JobCache::Impl {
   };
   std::map<std::string, std::shared_future<std::shared_ptr<const Grid>>> grids;
   std::deque<std::string> grid_order;
+  std::filesystem::path grid_dir;  // grids kept on disk between processes (empty: none)
   Stats stats;
 };
 
-JobCache::JobCache(std::size_t max_field_sets) : impl_(std::make_unique<Impl>()) {
+JobCache::JobCache(std::size_t max_field_sets, std::filesystem::path grid_dir)
+    : impl_(std::make_unique<Impl>()) {
   impl_->max_field_sets = std::max<std::size_t>(1, max_field_sets);
+  impl_->grid_dir = std::move(grid_dir);
 }
 JobCache::~JobCache() = default;
 
@@ -343,6 +346,44 @@ void key_mesh(std::string& k, const std::string& name, const TriangleMesh& mesh)
   }
   const std::uint64_t counts[2] = {mesh.vertices.size(), mesh.faces.size()};
   key_bytes(k, counts, sizeof counts);
+}
+
+/// A grid from the cache folder when it holds one for `key`, else built (and written there).
+std::shared_ptr<const JobCache::Impl::Grid> grid_from_file_or_built(
+    JobCache::Impl& c, const std::string& key, const TriangleMesh& mesh,
+    const fields::SdfSettings& st, const std::string& name, const ProgressFn& progress,
+    const fields::VoxelBudget& budget) {
+  auto count = [&c](std::size_t JobCache::Stats::*field) {
+    std::lock_guard<std::mutex> lock(c.mutex);
+    ++(c.stats.*field);
+  };
+  JobCache::Impl::Grid g;
+  std::filesystem::path file;
+  if (!c.grid_dir.empty()) {
+    // The file name: two 64-bit hashes of the key and of the file format and OpenVDB version.
+    std::string k = "vgrade-grid-file-1|" + fields::openvdb_version() + "|" + key;
+    char hex[40];
+    std::snprintf(hex, sizeof hex, "%016llx%016llx",
+                  static_cast<unsigned long long>(fnv1a(k.data(), k.size())),
+                  static_cast<unsigned long long>(fnv1a(k.data(), k.size(), 0x9e3779b97f4a7c15ull)));
+    file = c.grid_dir / (std::string(hex) + ".vgrid");
+    if (auto loaded = fields::read_sdf_file(file, &g.report)) {
+      g.grid = *loaded;
+      count(&JobCache::Stats::grid_file_reads);
+      return std::make_shared<const JobCache::Impl::Grid>(std::move(g));
+    }
+  }
+  g.grid = fields::build_sdf(mesh, st, name, &g.report, progress, budget);
+  if (!file.empty()) {
+    try {
+      std::filesystem::create_directories(c.grid_dir);
+      fields::write_sdf_file(g.grid, g.report, file);
+      count(&JobCache::Stats::grid_file_writes);
+    } catch (const std::exception&) {
+      count(&JobCache::Stats::grid_file_errors);  // not kept; the run goes on
+    }
+  }
+  return std::make_shared<const JobCache::Impl::Grid>(std::move(g));
 }
 
 std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
@@ -618,13 +659,10 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
         options.build_grid = [&c](const TriangleMesh& mesh, const fields::SdfSettings& st,
                                   const std::string& name, fields::SdfBuildReport* report,
                                   const ProgressFn& progress, const fields::VoxelBudget& budget) {
+          const std::string key = grid_key(mesh, st, name, budget);
           const auto entry = cached<JobCache::Impl::Grid>(
-              c.mutex, c.grids, grid_key(mesh, st, name, budget), c.stats.grid_hits, c.stats.grid_builds,
-              [&] {
-                JobCache::Impl::Grid g;
-                g.grid = fields::build_sdf(mesh, st, name, &g.report, progress, budget);
-                return std::make_shared<const JobCache::Impl::Grid>(std::move(g));
-              },
+              c.mutex, c.grids, key, c.stats.grid_hits, c.stats.grid_builds,
+              [&] { return grid_from_file_or_built(c, key, mesh, st, name, progress, budget); },
               &c.grid_order, 2 * c.max_field_sets);
           if (report) *report = entry->report;
           return entry->grid;
@@ -792,7 +830,15 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
 }
 
 RunSummary run_job(const Job& job, const RunOptions& options) {
-  JobResult result = compute_job(job, options.progress);
+  std::optional<JobCache> cache;
+  if (!options.grid_cache_dir.empty()) cache.emplace(1, options.grid_cache_dir);
+  JobResult result = compute_job(job, options.progress, cache ? &*cache : nullptr);
+  if (cache) {
+    const JobCache::Stats st = cache->stats();
+    result.summary.grid_files_read = st.grid_file_reads;
+    result.summary.grid_files_written = st.grid_file_writes;
+    result.summary.grid_file_errors = st.grid_file_errors;
+  }
   if (options.write_outputs) write_job_outputs(job, result, options);
   return result.summary;
 }

@@ -28,6 +28,8 @@ namespace vgrade::io {
 
 struct RunOptions {
   std::filesystem::path output_dir;                      ///< created if missing
+  /// Folder of distance grids kept between runs (see JobCache); empty = none.
+  std::filesystem::path grid_cache_dir;
   bool previews = true;                                  ///< layer and emboss-map PNGs
   std::size_t max_layer_previews = 12;                   ///< evenly spread over the layers
   std::optional<std::filesystem::path> export_meshes_dir;///< placed parts as binary STL
@@ -58,6 +60,8 @@ struct RunSummary {
   std::vector<std::filesystem::path> files;  ///< written, in order
   std::vector<std::string> warnings;
   RunTimings timings;
+  /// With RunOptions::grid_cache_dir: grids read from it, written to it, and failed writes.
+  std::size_t grid_files_read = 0, grid_files_written = 0, grid_file_errors = 0;
 };
 
 /// Everything a job computes, before anything is written.
@@ -89,10 +93,18 @@ class JobCache {
     std::size_t mesh_hits = 0, mesh_loads = 0;
     std::size_t field_set_hits = 0, field_set_builds = 0;
     std::size_t grid_hits = 0, grid_builds = 0;  ///< distance grids, shared between field sets
+    /// With a grid folder: grids read from it instead of built, written to it, and writes
+    /// that failed (the run goes on; the grid is just not kept).
+    std::size_t grid_file_reads = 0, grid_file_writes = 0, grid_file_errors = 0;
   };
   struct Impl;
 
-  explicit JobCache(std::size_t max_field_sets = 16);
+  /// With `grid_dir`, distance grids are also kept there as .vgrid files between processes (a
+  /// grid cache: named by a hash of the part's bytes and the grid settings, read before a
+  /// grid is built, written after; a spoiled file is built again and replaced). Outputs are
+  /// byte-identical with or without it. Nothing removes old files: delete the folder to
+  /// reclaim the space.
+  explicit JobCache(std::size_t max_field_sets = 16, std::filesystem::path grid_dir = {});
   ~JobCache();
   JobCache(const JobCache&) = delete;
   JobCache& operator=(const JobCache&) = delete;

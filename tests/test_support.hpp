@@ -3,6 +3,7 @@
 // scratch folders and running the vgrade binary.
 
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "core/mesh.hpp"
@@ -15,6 +16,10 @@ std::filesystem::path model_path(const std::string& name);
 std::filesystem::path source_path(const std::string& relative);
 /// A fresh empty folder under the system temp dir, unique per call.
 std::filesystem::path scratch_dir(const std::string& tag);
+/// A whole file's bytes ("" when it cannot be read).
+std::string read_bytes(const std::filesystem::path& p);
+/// Every regular file below `dir`: relative path (generic, '/') → bytes.
+std::map<std::string, std::string> files_below(const std::filesystem::path& dir);
 
 struct CommandResult {
   int exit_code = -1;

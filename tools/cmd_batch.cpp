@@ -26,6 +26,7 @@ struct BatchArgs {
   int threads = 0;
   bool progress = false;
   bool no_cache = false;
+  std::string grid_cache;
   bool serial = false;
   bool quiet = false;
 };
@@ -89,6 +90,7 @@ void run(const BatchArgs& args, Context& ctx) {
     options.shard = *s;
   }
   options.use_cache = !args.no_cache;
+  options.grid_cache_dir = args.grid_cache;
   options.parallel = !args.serial;
   options.hash_salt = std::string("vgrade ") + VGRADE_VERSION;
   const bool tty = ::isatty(STDERR_FILENO) != 0;
@@ -128,6 +130,10 @@ void run(const BatchArgs& args, Context& ctx) {
              std::to_string(r.cache.field_set_hits) + " reused), " +
              std::to_string(r.cache.grid_builds) + " distance grids built (" +
              std::to_string(r.cache.grid_hits) + " reused)\n";
+    if (!options.grid_cache_dir.empty() && options.use_cache)
+      out += "  grid cache " + options.grid_cache_dir.string() + ": " +
+             std::to_string(r.cache.grid_file_reads) + " read, " +
+             std::to_string(r.cache.grid_file_writes) + " written\n";
     for (const io::VariantRecord& v : r.records)
       if (v.status == io::VariantStatus::Failed)
         out += "  failed " + std::to_string(v.index) + " " + v.id + ": " + v.error + "\n";
@@ -158,6 +164,9 @@ void add_batch_command(CLI::App& app, Context& ctx) {
   cmd->add_flag("--progress", args->progress, "Show progress even when stderr is not a terminal");
   cmd->add_flag("--no-cache", args->no_cache,
                 "Do not share loaded meshes, field sets and distance grids between variants");
+  cmd->add_option("--grid-cache", args->grid_cache,
+                  "Keep distance grids in this folder between runs (read before building, "
+                  "written after; outputs are the same with or without it)");
   cmd->add_flag("--serial", args->serial, "Run variants one after another");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
   cmd->callback([args, &ctx] { run(*args, ctx); });

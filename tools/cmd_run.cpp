@@ -18,6 +18,7 @@ struct RunArgs {
   std::string export_meshes;
   int threads = 0;
   bool no_previews = false;
+  std::string grid_cache;
   bool progress = false;
   bool quiet = false;
 };
@@ -30,8 +31,12 @@ void run(const RunArgs& args, Context& ctx) {
   options.previews = !args.no_previews;
   if (!args.export_meshes.empty()) options.export_meshes_dir = args.export_meshes;
   options.progress = terminal_progress(args.progress);
+  options.grid_cache_dir = args.grid_cache;
   const io::RunSummary s = io::run_job(job, options);
   for (const std::string& w : s.warnings) warn(w);
+  if (s.grid_file_errors > 0)
+    warn(std::to_string(s.grid_file_errors) + " distance grids could not be written to " +
+         args.grid_cache + " (the run is complete; they are built again next time)");
   if (!args.quiet) {
     std::string out = "vgrade run: " + job.name + ": " + std::to_string(s.layers) + " layers, " +
                       std::to_string(s.segments_planned) + " segments planned, " +
@@ -52,6 +57,9 @@ void run(const RunArgs& args, Context& ctx) {
     out += " s, write ";
     append_fixed(out, s.timings.write_s, 3);
     out += " s\n";
+    if (!args.grid_cache.empty())
+      out += "  grid cache " + args.grid_cache + ": " + std::to_string(s.grid_files_read) +
+             " read, " + std::to_string(s.grid_files_written) + " written\n";
     for (const auto& f : s.files) out += "  wrote " + f.string() + "\n";
     std::fputs(out.c_str(), stdout);
   }
@@ -75,6 +83,9 @@ void add_run_command(CLI::App& app, Context& ctx) {
                   "Also write every part as placed, machine frame, binary STL named after the "
                   "part, into this folder");
   cmd->add_flag("--no-previews", args->no_previews, "Do not write previews/*.png");
+  cmd->add_option("--grid-cache", args->grid_cache,
+                  "Keep distance grids in this folder between runs (read before building, "
+                  "written after; outputs are the same with or without it)");
   cmd->add_flag("--progress", args->progress, "Show progress even when stderr is not a terminal");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
   cmd->callback([args, &ctx] { run(*args, ctx); });

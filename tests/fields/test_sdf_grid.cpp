@@ -1,8 +1,13 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <vector>
+
+#include <openvdb/openvdb.h>
+#include <openvdb/io/File.h>
 
 #include "core/error.hpp"
 #include "fields/sdf_grid.hpp"
@@ -280,4 +285,74 @@ TEST_CASE("benchy with holes: ray-vote sign matches the closed mesh away from th
   INFO("checked " << checked);
   CHECK(checked > 100);
   CHECK(wrong == 0);
+}
+
+TEST_CASE("a grid file reads back the same grid and report; a bad file is no grid",
+          "[fields][sdf][grid-file]") {
+  const auto dir = test::scratch_dir("grid_file");
+  for (const bool open : {false, true}) {
+    INFO((open ? "open box (ray vote, with a warning)" : "closed box"));
+    const TriangleMesh mesh = open ? box_without_top({0, 0, 0}, {6, 4, 3})
+                                   : test::make_box({0, 0, 0}, {6, 4, 3});
+    SdfSettings st;
+    st.voxel_mm = 0.25;
+    st.interior_band_voxels = 5;
+    SdfBuildReport built;
+    const SdfGrid grid = build_sdf(mesh, st, "box", &built);
+    const auto path = dir / (open ? "open.vgrid" : "closed.vgrid");
+    write_sdf_file(grid, built, path);
+    SdfBuildReport read;
+    const std::optional<SdfGrid> again = read_sdf_file(path, &read);
+    REQUIRE(again);
+    CHECK(again->name() == "box");
+    CHECK(again->voxel_mm() == grid.voxel_mm());
+    CHECK(again->active_voxels() == grid.active_voxels());
+    CHECK(again->exterior_band_mm() == grid.exterior_band_mm());
+    CHECK(again->interior_band_mm() == grid.interior_band_mm());
+    CHECK(read.mesh == built.mesh);
+    CHECK(read.sign == built.sign);
+    CHECK(read.warnings == built.warnings);
+    CHECK(read.topology.boundary_edges == built.topology.boundary_edges);
+    CHECK(read.topology.triangles == built.topology.triangles);
+    CHECK(read.estimated_voxels == built.estimated_voxels);
+    CHECK(read.active_voxels == built.active_voxels);
+    CHECK(open == !read.warnings.empty());
+    // Bit for bit: every sample the same.
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1.0, 7.0);
+    for (int i = 0; i < 2000; ++i) {
+      const Vec3 p{u(rng), u(rng) * 0.7, u(rng) * 0.5};
+      REQUIRE(again->sample(p) == grid.sample(p));
+    }
+  }
+  // Missing, truncated or foreign files are no grid, never an error.
+  CHECK_FALSE(read_sdf_file(dir / "missing.vgrid", nullptr));
+  std::ifstream in(dir / "closed.vgrid", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto write = [](const std::filesystem::path& p, const std::string& text) {
+    std::ofstream(p, std::ios::binary) << text;
+  };
+  write(dir / "truncated.vgrid", bytes.substr(0, bytes.size() / 2));
+  CHECK_FALSE(read_sdf_file(dir / "truncated.vgrid", nullptr));
+  std::string flipped = bytes;
+  flipped[flipped.size() - 10] ^= 0x20;  // one bit of the payload
+  write(dir / "flipped.vgrid", flipped);
+  CHECK_FALSE(read_sdf_file(dir / "flipped.vgrid", nullptr));
+  write(dir / "text.vgrid", "not a grid");
+  CHECK_FALSE(read_sdf_file(dir / "text.vgrid", nullptr));
+  CHECK_FALSE(read_sdf_file(dir, nullptr));  // a folder
+  {
+    // A VDB file of someone else's: a float grid without our format tag.
+    openvdb::initialize();
+    openvdb::FloatGrid::Ptr foreign = openvdb::FloatGrid::create(1.0f);
+    foreign->tree().setValue(openvdb::Coord(1, 2, 3), 0.5f);
+    openvdb::io::File f((dir / "foreign.vdb").string());
+    f.write(openvdb::GridCPtrVec{foreign});
+    f.close();
+    CHECK_FALSE(read_sdf_file(dir / "foreign.vdb", nullptr));
+  }
+  // An unwritable place is an InputError naming it, and leaves nothing behind.
+  SdfBuildReport rep;
+  const SdfGrid g = build_sdf(test::make_box({0, 0, 0}, {1, 1, 1}), SdfSettings{}, "b", &rep);
+  CHECK_THROWS_AS(write_sdf_file(g, rep, dir / "no-such-folder" / "g.vgrid"), InputError);
 }

@@ -39,14 +39,7 @@ io::Sweep write_and_load(const fs::path& dir, const std::string& text) {
 
 nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(io::read_file(p)); }
 
-/// Every file below `dir` (relative path → bytes).
-std::map<std::string, std::string> tree(const fs::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file())
-      out[fs::relative(e.path(), dir).generic_string()] = io::read_file(e.path());
-  return out;
-}
+std::map<std::string, std::string> tree(const fs::path& dir) { return test::files_below(dir); }
 
 io::BatchOptions options_for(const fs::path& out) {
   io::BatchOptions o;

@@ -3,7 +3,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -295,4 +298,48 @@ TEST_CASE("an open child falls back to a distance grid signed by ray votes", "[i
   REQUIRE(r.fields->report().sdfs.size() == 1);
   CHECK(r.fields->report().sdfs[0].sign == fields::SignMethod::RayVote);
   CHECK(r.summary.modulated_length_mm > 4000.0);
+}
+
+TEST_CASE("a grid cache folder gives the same outputs, cold, warm and when spoiled",
+          "[io][run][grid-cache]") {
+  const io::Job job = io::load_job(test::source_path("examples/graded-power/job.json"));
+  const auto dir = test::scratch_dir("grid_cache");
+  io::RunOptions plain;
+  plain.output_dir = dir / "plain";
+  plain.previews = false;
+  io::run_job(job, plain);
+  const auto want = test::files_below(dir / "plain");
+
+  io::RunOptions cached = plain;
+  cached.grid_cache_dir = dir / "grids";
+  cached.output_dir = dir / "cold";
+  const io::RunSummary cold = io::run_job(job, cached);
+  CHECK(cold.grid_files_read == 0);
+  CHECK(cold.grid_files_written == 1);
+  CHECK(test::files_below(dir / "cold") == want);
+
+  cached.output_dir = dir / "warm";
+  const io::RunSummary warm = io::run_job(job, cached);
+  CHECK(warm.grid_files_read == 1);
+  CHECK(warm.grid_files_written == 0);
+  CHECK(test::files_below(dir / "warm") == want);
+
+  // A spoiled file is built again and replaced.
+  std::vector<std::filesystem::path> grids;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "grids")) grids.push_back(e.path());
+  REQUIRE(grids.size() == 1);
+  std::filesystem::resize_file(grids[0], 100);
+  cached.output_dir = dir / "spoiled";
+  const io::RunSummary spoiled = io::run_job(job, cached);
+  CHECK(spoiled.grid_files_read == 0);
+  CHECK(spoiled.grid_files_written == 1);
+  CHECK(test::files_below(dir / "spoiled") == want);
+
+  // A folder that cannot be made: the run completes, the failure is counted.
+  std::ofstream(dir / "a-file") << "x";
+  cached.grid_cache_dir = dir / "a-file" / "grids";
+  cached.output_dir = dir / "unwritable";
+  const io::RunSummary unwritable = io::run_job(job, cached);
+  CHECK(unwritable.grid_file_errors == 1);
+  CHECK(test::files_below(dir / "unwritable") == want);
 }

@@ -16,17 +16,10 @@ namespace {
 
 using vgrade::test::quoted;
 
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using vgrade::test::read_bytes;
 
-/// Every file below `dir` (relative path → bytes).
 std::map<std::string, std::string> tree(const fs::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) out[fs::relative(e.path(), dir).string()] = read_bytes(e.path());
-  return out;
+  return vgrade::test::files_below(dir);
 }
 
 /// Index of the first differing byte, or -1.
