@@ -10,7 +10,9 @@
 #include <random>
 #include <vector>
 
+#include "engine/slicer.hpp"
 #include "fields/field_set.hpp"
+#include "fields/planar_region.hpp"
 #include "fields/sdf_grid.hpp"
 #include "io/mesh_reader.hpp"
 
@@ -180,5 +182,55 @@ void BM_ChannelSample(benchmark::State& state) {
 BENCHMARK(BM_ChannelSample)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+// Exact sections (PlanarRegion) on Benchy's own cross-section at z = 10 mm (a large, detailed
+// section: hull, cabin walls, holes): point-in-region and segment-crossing queries per second,
+// one core. Points uniform over the section's box; segments 0.5-20 mm long (toolpath-like).
+const PlanarRegion& benchy_section() {
+  static const PlanarRegion r = [] {
+    const std::vector<double> planes{10.0};
+    return PlanarRegion(slice_at_planes(benchy(), planes, 2.0).polygons.at(0));
+  }();
+  return r;
+}
+
+void BM_SectionContains(benchmark::State& state) {
+  const PlanarRegion& r = benchy_section();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ux(0, 60), uy(0, 31);
+  std::vector<Vec2> pts(4096);
+  for (Vec2& p : pts) p = {ux(rng), uy(rng)};
+  std::size_t inside = 0;
+  for (auto _ : state)
+    for (const Vec2& p : pts) inside += r.contains(p) ? 1 : 0;
+  benchmark::DoNotOptimize(inside);
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * pts.size()));
+  state.counters["edges"] = static_cast<double>(r.edge_count());
+}
+BENCHMARK(BM_SectionContains);
+
+void BM_SectionCrossings(benchmark::State& state) {
+  const PlanarRegion& r = benchy_section();
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> ux(0, 60), uy(0, 31), len(0.5, 20), ang(0, 6.283);
+  std::vector<std::pair<Vec2, Vec2>> segs(4096);
+  for (auto& [a, b] : segs) {
+    a = {ux(rng), uy(rng)};
+    const double l = len(rng), t = ang(rng);
+    b = {a.x + l * std::cos(t), a.y + l * std::sin(t)};
+  }
+  std::vector<double> t;
+  std::size_t hits = 0;
+  for (auto _ : state)
+    for (const auto& [a, b] : segs) {
+      t.clear();
+      r.crossings(a, b, t);
+      hits += t.size();
+    }
+  benchmark::DoNotOptimize(hits);
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * segs.size()));
+  state.counters["edges"] = static_cast<double>(r.edge_count());
+}
+BENCHMARK(BM_SectionCrossings);
 
 BENCHMARK_MAIN();

@@ -10,7 +10,10 @@ PlanarRegion::PlanarRegion(const ExPolygons& region) {
     const std::size_t n = ring.size();
     if (n < 3) return;
     for (std::size_t i = 0, j = n - 1; i < n; j = i++)
-      if (!(ring[j] == ring[i])) edges_.push_back({ring[j], ring[i]});
+      if (!(ring[j] == ring[i]))
+        edges_.push_back({ring[j], ring[i], std::min(ring[j].x, ring[i].x),
+                          std::max(ring[j].x, ring[i].x), std::min(ring[j].y, ring[i].y),
+                          std::max(ring[j].y, ring[i].y)});
   };
   for (const ExPolygon& ex : region) {
     add_ring(ex.contour);
@@ -82,6 +85,14 @@ void PlanarRegion::crossings(Vec2 a, Vec2 b, std::vector<double>& out) const {
       std::max(a.y, b.y) < min_y_ || std::min(a.y, b.y) > max_y_)
     return;
   const Vec2 d = b - a;
+  // Edges whose box misses the segment's box (grown by a hair, for the slack below) cannot
+  // meet it.
+  const double grow = 1e-6 * (1.0 + std::fabs(a.x) + std::fabs(a.y) + std::fabs(d.x) + std::fabs(d.y));
+  const double sx_lo = std::min(a.x, b.x) - grow, sx_hi = std::max(a.x, b.x) + grow;
+  const double sy_lo = std::min(a.y, b.y) - grow, sy_hi = std::max(a.y, b.y) + grow;
+  auto boxes_meet = [&](const Edge& e) {
+    return e.x_hi >= sx_lo && e.x_lo <= sx_hi && e.y_hi >= sy_lo && e.y_lo <= sy_hi;
+  };
   // Whether the segment meets edge e, and where (t along the segment). Both parameters get a
   // little slack: through a ring vertex, or with a segment end on an edge, rounding can put
   // the hit a hair outside both neighbouring edges or both segments, and a missed crossing
@@ -104,14 +115,14 @@ void PlanarRegion::crossings(Vec2 a, Vec2 b, std::vector<double>& out) const {
     // Spans most bands: every edge once is cheaper than the bands with their repeats.
     double t = 0.0;
     for (const Edge& e : edges_)
-      if (hit(e, t)) out.push_back(t);
+      if (boxes_meet(e) && hit(e, t)) out.push_back(t);
     return;
   }
   for (std::size_t band = first; band <= last; ++band) {
     for (std::uint32_t k = band_start_[band]; k < band_start_[band + 1]; ++k) {
       const Edge& e = edges_[band_edges_[k]];
       double t = 0.0;
-      if (!hit(e, t)) continue;
+      if (!boxes_meet(e) || !hit(e, t)) continue;
       // Report in one band only: where the hit's sweep coordinate falls, within the bands
       // both the edge and the segment are listed in.
       const double se0 = sweep(e.p), se1 = sweep(e.q);

@@ -44,6 +44,7 @@ class PlanarRegion {
  private:
   struct Edge {
     Vec2 p, q;
+    double x_lo, x_hi, y_lo, y_hi;  ///< bounding box, for a cheap rejection before the test
   };
 
   double sweep(Vec2 p) const { return sweep_is_x_ ? p.x : p.y; }
