@@ -18,6 +18,7 @@
 #include <openvdb/util/NullInterrupter.h>
 
 #include "core/error.hpp"
+#include "core/hash.hpp"
 #include "core/parallel.hpp"
 #include "fields/sdf_grid_impl.hpp"
 
@@ -411,14 +412,6 @@ namespace {
 
 constexpr const char* kFormat = "vgrade-sdf-1";
 
-std::uint64_t fnv1a64(const std::string& bytes) {
-  std::uint64_t h = 14695981039346656037ull;
-  for (const char c : bytes) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 }  // namespace
 

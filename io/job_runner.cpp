@@ -16,6 +16,7 @@
 #include <tbb/task_arena.h>
 
 #include "core/error.hpp"
+#include "core/hash.hpp"
 #include "engine/grading.hpp"
 #include "engine/path_planner.hpp"
 #include "engine/placement.hpp"
@@ -326,22 +327,17 @@ void key_vec(std::string& k, const Vec3& v) {
   key_num(k, v.z);
 }
 
-/// 64-bit FNV-1a.
-std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 14695981039346656037ull) {
-  const auto* b = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  return h;
-}
+/// The seed of a second, independent FNV-1a hash (two together make collisions negligible).
+constexpr std::uint64_t kSecondSeed = 0x9e3779b97f4a7c15ull;
 
-/// Everything build_field_set depends on, as bytes.
 /// A placed mesh, by content: its name and two 64-bit hashes with different seeds.
 void key_mesh(std::string& k, const std::string& name, const TriangleMesh& mesh) {
   key_str(k, name);
   const std::size_t nv = mesh.vertices.size() * sizeof(Vec3);
   const std::size_t nf = mesh.faces.size() * sizeof(mesh.faces[0]);
-  for (std::uint64_t seed : {14695981039346656037ull, 0x9e3779b97f4a7c15ull}) {
-    std::uint64_t h = fnv1a(mesh.vertices.data(), nv, seed);
-    h = fnv1a(mesh.faces.data(), nf, h);
+  for (std::uint64_t seed : {kFnv1a64Offset, kSecondSeed}) {
+    std::uint64_t h = fnv1a64_bytes(mesh.vertices.data(), nv, seed);
+    h = fnv1a64_bytes(mesh.faces.data(), nf, h);
     key_bytes(k, &h, sizeof h);
   }
   const std::uint64_t counts[2] = {mesh.vertices.size(), mesh.faces.size()};
@@ -361,12 +357,8 @@ std::shared_ptr<const JobCache::Impl::Grid> grid_from_file_or_built(
   std::filesystem::path file;
   if (!c.grid_dir.empty()) {
     // The file name: two 64-bit hashes of the key and of the file format and OpenVDB version.
-    std::string k = "vgrade-grid-file-1|" + fields::openvdb_version() + "|" + key;
-    char hex[40];
-    std::snprintf(hex, sizeof hex, "%016llx%016llx",
-                  static_cast<unsigned long long>(fnv1a(k.data(), k.size())),
-                  static_cast<unsigned long long>(fnv1a(k.data(), k.size(), 0x9e3779b97f4a7c15ull)));
-    file = c.grid_dir / (std::string(hex) + ".vgrid");
+    const std::string k = "vgrade-grid-file-1|" + fields::openvdb_version() + "|" + key;
+    file = c.grid_dir / (hex64(fnv1a64(k)) + hex64(fnv1a64(k, kSecondSeed)) + ".vgrid");
     if (auto loaded = fields::read_sdf_file(file, &g.report)) {
       g.grid = *loaded;
       count(&JobCache::Stats::grid_file_reads);
@@ -386,6 +378,7 @@ std::shared_ptr<const JobCache::Impl::Grid> grid_from_file_or_built(
   return std::make_shared<const JobCache::Impl::Grid>(std::move(g));
 }
 
+/// Everything build_field_set depends on, as bytes.
 std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
                           const std::string& build_name, const fields::PlanarSections& sections) {
   std::string k;

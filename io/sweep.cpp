@@ -179,11 +179,6 @@ std::vector<std::string> range_values(const Json& r, const std::string& source,
 
 }  // namespace
 
-std::uint64_t fnv1a64(std::string_view bytes, std::uint64_t h) {
-  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
-  return h;
-}
-
 std::uint64_t mix64(std::uint64_t v) {
   v ^= v >> 33;
   v *= 0xff51afd7ed558ccdull;
@@ -193,11 +188,6 @@ std::uint64_t mix64(std::uint64_t v) {
   return v;
 }
 
-std::string hex64(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
 
 std::string overrides_json(const std::vector<SweepOverride>& overrides) {
   Json j = Json::object();

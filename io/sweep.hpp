@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/hash.hpp"
 #include "io/job_file.hpp"
 
 namespace vgrade::io {
@@ -89,13 +90,13 @@ std::string variant_job_text(const Sweep& sweep, const SweepVariant& variant);
 /// "<base job> [variant <id>]" as the source.
 Job variant_job(const Sweep& sweep, const SweepVariant& variant);
 
-/// 64-bit FNV-1a over `bytes`, continuing from `h`.
-std::uint64_t fnv1a64(std::string_view bytes, std::uint64_t h = 14695981039346656037ull);
+/// 64-bit FNV-1a (core/hash.hpp), also as io::fnv1a64.
+using vgrade::fnv1a64;
 
 /// The MurmurHash3 64-bit finalizer (a bijection with full avalanche).
 std::uint64_t mix64(std::uint64_t v);
 
-/// `v` as 16 lower-case hex digits.
-std::string hex64(std::uint64_t v);
+/// 16 lower-case hex digits (core/hash.hpp), also as io::hex64.
+using vgrade::hex64;
 
 }  // namespace vgrade::io
