@@ -90,6 +90,8 @@ class PathGrader {
              LayerStats& stats)
       : options_(options), schema_(schema), sampler_(sampler), stats_(stats) {
     work_.resize(options.channels.size());
+    for (std::size_t c = 0; c < options.channels.size(); ++c)
+      known_.push_back(sampler.known_jumps(c));
   }
 
   void grade(const LayerToolpaths& in, const Path& path, const Affine3& to_machine,
@@ -104,7 +106,7 @@ class PathGrader {
     for (std::size_t c = 0; c < options_.channels.size(); ++c) {
       ChannelWork& w = work_[c];
       collect_jumps(c, geometry);
-      if (sampler_.constant_between_jumps(c)) {
+      if (known_[c] == KnownJumps::ExactAndConstant) {
         pieces_between_jumps(c, geometry, w);
       } else {
         if (!have_base) build_base_samples(geometry);
@@ -150,6 +152,7 @@ class PathGrader {
   /// The sampler's exact jumps of channel c along the path: sorted arc lengths strictly inside.
   void collect_jumps(std::size_t c, const PathGeometry& geometry) {
     jumps_.clear();
+    if (known_[c] == KnownJumps::None) return;
     const auto cum = geometry.cumulative();
     for (std::size_t k = 0; k + 1 < cum.size(); ++k) {
       const double len = cum[k + 1] - cum[k];
@@ -552,6 +555,7 @@ class PathGrader {
   LayerStats& stats_;
   int layer_ = 0;
   std::vector<ChannelWork> work_;
+  std::vector<KnownJumps> known_;  ///< per channel, from the sampler
   std::vector<double> base_s_;
   std::vector<Vec3> base_points_;
   std::vector<double> values_;

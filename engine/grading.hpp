@@ -32,6 +32,13 @@
 
 namespace vgrade {
 
+/// What a sampler knows about where a channel's value jumps.
+enum class KnownJumps {
+  None,              ///< nothing: sample and bisect
+  Exact,             ///< ChannelSampler::jumps reports some jumps exactly; others are sampled
+  ExactAndConstant,  ///< all of them, and the value is constant in between
+};
+
 /// Evaluates channel values at points. One instance per task; need not be thread-safe.
 class ChannelSampler {
  public:
@@ -40,14 +47,15 @@ class ChannelSampler {
   /// machine-frame point (mm) of layer `layer` into `out` (same size as `points`).
   virtual void sample(std::size_t channel, std::span<const Vec3> points, int layer,
                       std::span<double> out) = 0;
+  /// What `jumps` knows for `channel`; asked once per task. With ExactAndConstant the grader
+  /// samples one point per interval between jumps instead of every sample_step_mm.
+  virtual KnownJumps known_jumps(std::size_t /*channel*/) { return KnownJumps::None; }
   /// Appends the parameters t in [0, 1] at which the value of `channel` is known to jump along
   /// the segment a→b (machine frame, layer `layer`), e.g. where it crosses a part's exact
   /// section; unsorted, repeats allowed. The grader splits there exactly, with no bisection.
+  /// Called only when known_jumps(channel) is not None.
   virtual void jumps(std::size_t /*channel*/, Vec3 /*a*/, Vec3 /*b*/, int /*layer*/,
                      std::vector<double>& /*t*/) {}
-  /// True when `channel` is constant between the jumps reported: the grader then samples one
-  /// point per interval instead of every sample_step_mm.
-  virtual bool constant_between_jumps(std::size_t /*channel*/) { return false; }
 };
 
 /// Makes a fresh sampler for a task.

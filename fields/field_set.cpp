@@ -397,6 +397,10 @@ bool FieldSet::piecewise_constant(std::size_t channel) const {
   return impl().channels.at(channel).piecewise_constant;
 }
 
+bool FieldSet::has_sections(std::size_t channel) const {
+  return !impl().channels.at(channel).sections.empty();
+}
+
 void FieldSet::section_crossings(std::size_t channel, Vec3 a, Vec3 b, int layer,
                                  std::vector<double>& t) const {
   const Impl& im = impl();
@@ -756,7 +760,8 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
 
 std::vector<std::string> parts_for_sections(
     const std::vector<ChannelSpec>& channels,
-    const std::map<std::string, const TriangleMesh*>& meshes) {
+    const std::map<std::string, const TriangleMesh*>& meshes, const SdfSettings& settings) {
+  if (!settings.exact_sections) return {};
   std::set<std::string> names;
   for (const ChannelSpec& ch : channels)
     for (const FieldSpec& f : ch.fields)

@@ -99,10 +99,12 @@ struct FieldSetReport {
 };
 
 /// The parts exact sections would serve: those a region field without a blend refers to,
-/// whose mesh is closed (an open mesh's sign comes from the grid's ray vote instead). Sorted.
+/// whose mesh is closed (an open mesh's sign comes from the grid's ray vote instead). Sorted;
+/// none when settings.exact_sections is off.
 std::vector<std::string> parts_for_sections(
     const std::vector<ChannelSpec>& channels,
-    const std::map<std::string, const TriangleMesh*>& meshes_by_part_name);
+    const std::map<std::string, const TriangleMesh*>& meshes_by_part_name,
+    const SdfSettings& settings = {});
 
 class Sampler;
 
@@ -142,6 +144,8 @@ class FieldSet {
   /// True when every field of `channel` is evaluated from exact sections, so its value is
   /// constant between the crossings section_crossings reports.
   bool piecewise_constant(std::size_t channel) const;
+  /// True when some field of `channel` is evaluated from exact sections.
+  bool has_sections(std::size_t channel) const;
   /// Appends the parameters t in [0, 1] at which the segment a→b (job frame, on layer
   /// `layer`'s plane) crosses the section boundary of any section-evaluated field of
   /// `channel`; unsorted, possibly repeated. Nothing when the channel has none.

@@ -202,8 +202,9 @@ class FieldSetSampler : public ChannelSampler {
   void jumps(std::size_t channel, Vec3 a, Vec3 b, int layer, std::vector<double>& t) override {
     set_.section_crossings(map_[channel], a, b, layer, t);
   }
-  bool constant_between_jumps(std::size_t channel) override {
-    return set_.piecewise_constant(map_[channel]);
+  KnownJumps known_jumps(std::size_t channel) override {
+    if (set_.piecewise_constant(map_[channel])) return KnownJumps::ExactAndConstant;
+    return set_.has_sections(map_[channel]) ? KnownJumps::Exact : KnownJumps::None;
   }
 
  private:
@@ -554,9 +555,8 @@ void check_job(const Job& job, std::vector<std::string>* warnings) {
   attributed(job, "channels", [&] {
     const auto meshes = meshes_by_name(parts);
     fields::PlanarSections sections;
-    if (job.sdf.exact_sections)
-      for (const std::string& name : fields::parts_for_sections(job.channels, meshes))
-        sections.parts[name];
+    for (const std::string& name : fields::parts_for_sections(job.channels, meshes, job.sdf))
+      sections.parts[name];
     fields::FieldSetOptions options;
     options.sections = &sections;
     fields::check_field_set(job.channels, meshes, job.sdf, build.name, options, warnings);
@@ -631,13 +631,13 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
     // planes the grader samples (each layer's mid-height), with no distance grid.
     fields::PlanarSections sections;
     const std::vector<std::string> sectioned =
-        job.sdf.exact_sections ? fields::parts_for_sections(job.channels, meshes)
-                               : std::vector<std::string>{};
+        fields::parts_for_sections(job.channels, meshes, job.sdf);
     if (!sectioned.empty()) {
       sections.to_slicing = stack.to_machine.inverse();
       sections.plane_z.resize(stack.layers.size());
       for (const LayerToolpaths& l : planned.layers)
         sections.plane_z.at(static_cast<std::size_t>(l.index)) = l.z_mm - 0.5 * l.height_mm;
+      for (const std::string& name : sectioned) sections.parts[name];  // cut when built
     }
     auto build_fields = [&] {
       for (const std::string& name : sectioned) {
@@ -666,7 +666,6 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
                                        progress);
       }));
     };
-    for (const std::string& name : sectioned) sections.parts[name];  // keyed before cutting
     if (cache) {
       JobCache::Impl& c = cache->impl();
       field_set = cached<fields::FieldSet>(c.mutex, c.field_sets,

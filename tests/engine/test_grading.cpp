@@ -32,8 +32,9 @@ class AnalyticSampler : public ChannelSampler {
     for (double r : {(-qb - std::sqrt(disc)) / (2 * qa), (-qb + std::sqrt(disc)) / (2 * qa)})
       if (r >= 0.0 && r <= 1.0) t.push_back(r);
   }
-  bool constant_between_jumps(std::size_t channel) override {
-    return constant && kinds[channel] == 0;
+  KnownJumps known_jumps(std::size_t channel) override {
+    if (!exact_jumps || kinds[channel] != 0) return KnownJumps::None;
+    return constant ? KnownJumps::ExactAndConstant : KnownJumps::Exact;
   }
   void sample(std::size_t channel, std::span<const Vec3> pts, int,
               std::span<double> out) override {
@@ -76,6 +77,16 @@ GradeOptions one_channel(std::size_t slot, double tolerance, double step_mm = 0.
   GradeOptions opt;
   opt.channels = {{slot, tolerance, 0.0}};
   opt.sample_step_mm = step_mm;
+  return opt;
+}
+
+/// The region channel (tolerance 0.05) with a set-point ramp of `ramp_mm` over each jump.
+GradeOptions ramp_options(double ramp_mm, double min_segment_mm = 0.0) {
+  GradeOptions opt;
+  GradedChannel ch{0, 0.05, 0.0};
+  ch.ramp_mm = ramp_mm;
+  opt.channels = {ch};
+  opt.min_segment_mm = min_segment_mm;
   return opt;
 }
 
@@ -244,11 +255,7 @@ TEST_CASE("latency leads by latency times speed", "[engine][grading]") {
 TEST_CASE("a set-point ramp turns a step into a staircase within tolerance steps",
           "[engine][grading]") {
   const Toolpaths tp = line_paths(1, 1);
-  GradeOptions opt;
-  GradedChannel ch{0, 0.05, 0.0};
-  ch.ramp_mm = 4.0;
-  opt.channels = {ch};
-  const Toolpaths graded = grade_toolpaths(tp, opt, factory());
+  const Toolpaths graded = grade_toolpaths(tp, ramp_options(4.0), factory());
   const LayerToolpaths& l = graded.layers[0];
   const Path& line = l.paths[0];
   // 1.0 → 1.5 in steps of at most 0.1: 5 steps, 4 intermediate pieces per boundary.
@@ -271,13 +278,8 @@ TEST_CASE("a set-point ramp turns a step into a staircase within tolerance steps
 TEST_CASE("a set-point ramp keeps its steps at least min_segment_mm long",
           "[engine][grading]") {
   const Toolpaths tp = line_paths(1, 1);
-  GradeOptions opt;
-  GradedChannel ch{0, 0.05, 0.0};
-  ch.ramp_mm = 4.0;
-  opt.channels = {ch};
   // Tolerance alone asks for 4 intermediate steps of 1 mm; 1.5 mm pieces leave room for 2.
-  opt.min_segment_mm = 1.5;
-  const Toolpaths graded = grade_toolpaths(tp, opt, factory());
+  const Toolpaths graded = grade_toolpaths(tp, ramp_options(4.0, 1.5), factory());
   const LayerToolpaths& l = graded.layers[0];
   const Path& line = l.paths[0];
   std::vector<float> values;
@@ -310,12 +312,7 @@ TEST_CASE("a set-point ramp survives when its steps fit min_segment_mm exactly",
   const Toolpaths tp = line_paths(1, 1);
   for (const double min_seg : {0.2, 0.25, 1.0 / 3.0, 0.5}) {
     INFO("min_segment_mm " << min_seg);
-    GradeOptions opt;
-    GradedChannel ch{0, 0.05, 0.0};
-    ch.ramp_mm = 1.0;
-    opt.channels = {ch};
-    opt.min_segment_mm = min_seg;
-    const Toolpaths graded = grade_toolpaths(tp, opt, factory());
+    const Toolpaths graded = grade_toolpaths(tp, ramp_options(1.0, min_seg), factory());
     const LayerToolpaths& l = graded.layers[0];
     const Path& line = l.paths[0];
     std::size_t intermediate = 0;
