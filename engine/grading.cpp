@@ -179,23 +179,17 @@ class PathGrader {
   /// A channel constant between its jumps: one piece per interval, valued at its middle.
   void pieces_between_jumps(std::size_t c, const PathGeometry& geometry, ChannelWork& w) {
     const double total = geometry.total_length();
+    w.pieces.clear();
     jump_points_.clear();
-    double prev = 0.0;
     for (std::size_t i = 0; i <= jumps_.size(); ++i) {
-      const double next = i < jumps_.size() ? jumps_[i] : total;
-      jump_points_.push_back(geometry.machine_at(0.5 * (prev + next)));
-      prev = next;
+      const double s0 = i > 0 ? jumps_[i - 1] : 0.0, s1 = i < jumps_.size() ? jumps_[i] : total;
+      w.pieces.push_back({s0, s1, 0.0, i < jumps_.size()});
+      jump_points_.push_back(geometry.machine_at(0.5 * (s0 + s1)));
     }
     jump_values_.assign(jump_points_.size(), 0.0);
     sampler_.sample(c, jump_points_, layer_, jump_values_);
     stats_.samples += jump_points_.size();
-    w.pieces.clear();
-    prev = 0.0;
-    for (std::size_t i = 0; i <= jumps_.size(); ++i) {
-      const double next = i < jumps_.size() ? jumps_[i] : total;
-      w.pieces.push_back({prev, next, jump_values_[i], i < jumps_.size()});
-      prev = next;
-    }
+    for (std::size_t i = 0; i < w.pieces.size(); ++i) w.pieces[i].value = jump_values_[i];
   }
 
   /// Samples on both sides of every exact jump, locate_tolerance_mm apart, merged into the
