@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <functional>
 #include <future>
 #include <map>
 #include <mutex>
@@ -738,18 +739,19 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
   const LayerStack& stack = result.stack;
   const Toolpaths& graded = result.graded;
   const ChannelSchema& schema = graded.channels;
-  // Render everything in memory first, then write: no partial output on failure.
+  // Render everything in memory first, then write: no partial output on failure. The files are
+  // independent, so they are rendered in parallel, each into its own slot.
   auto t0 = Clock::now();
-  std::vector<std::pair<std::filesystem::path, std::string>> files;
+  std::vector<std::pair<std::filesystem::path, std::function<std::string()>>> renders;
   const std::string base = job.name.empty() ? "job" : job.name;
   const std::string gcode_name =
       job.output.gcode_file.empty() ? base + ".gcode" : job.output.gcode_file;
-  files.emplace_back(gcode_name, gcode_to_string(graded, job.output.gcode));
+  renders.emplace_back(gcode_name, [&] { return gcode_to_string(graded, job.output.gcode); });
 
   RunReportInput ri{job,         stack,        result.planned,   graded,
                     result.plan, result.grade, summary.warnings, result.graded_channels};
   if (result.fields) ri.fields = &result.fields->report();
-  files.emplace_back("report.json", run_report_json(ri));
+  renders.emplace_back("report.json", [&, ri] { return run_report_json(ri); });
 
   if (options.previews) {
     // Colour previews by the first graded channel, else by path kind.
@@ -766,7 +768,9 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
       po.channel = colour_channel;
       char name[64];
       std::snprintf(name, sizeof name, "previews/layer_%04zu.png", layer);
-      files.emplace_back(name, encode_png(render_layer_preview(graded, layer, po).image()));
+      renders.emplace_back(name, [&graded, layer, po] {
+        return encode_png(render_layer_preview(graded, layer, po).image());
+      });
     }
     if (colour_channel >= 0) {
       // One emboss map per child part (or one along -Y when grading has no child).
@@ -780,22 +784,42 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
         po.width_px = 1100;
         po.height_px = 900;
         po.title = "EMBOSS MAP: " + p.name;
-        files.emplace_back("previews/emboss_map_" + p.name + ".png",
-                           encode_png(render_emboss_map(graded, static_cast<std::size_t>(
-                                                            colour_channel),
-                                                        u, v, po).image()));
+        renders.emplace_back("previews/emboss_map_" + p.name + ".png",
+                             [&graded, colour_channel, u, v, po] {
+                               return encode_png(
+                                   render_emboss_map(graded,
+                                                     static_cast<std::size_t>(colour_channel), u,
+                                                     v, po)
+                                       .image());
+                             });
       }
       if (!any) {
         PreviewOptions po;
         po.width_px = 1100;
         po.height_px = 900;
-        files.emplace_back("previews/emboss_map.png",
-                           encode_png(render_emboss_map(graded, static_cast<std::size_t>(
-                                                            colour_channel),
-                                                        {1, 0, 0}, {0, 0, 1}, po).image()));
+        renders.emplace_back("previews/emboss_map.png", [&graded, colour_channel, po] {
+          return encode_png(render_emboss_map(graded, static_cast<std::size_t>(colour_channel),
+                                              {1, 0, 0}, {0, 0, 1}, po)
+                                .image());
+        });
       }
     }
   }
+
+  std::vector<std::pair<std::filesystem::path, std::string>> files(renders.size());
+  // The emboss maps (every segment of the part) and the G-code take longest: start them first.
+  std::vector<std::size_t> order(renders.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const auto weight = [&](std::size_t i) {
+    const std::string name = renders[i].first.filename().string();
+    return name.rfind("emboss_map", 0) == 0 ? 2 : name == gcode_name ? 1 : 0;
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return weight(a) > weight(b); });
+  for_each_index(order.size(), [&](std::size_t k) {
+    const std::size_t i = order[k];
+    files[i] = {renders[i].first, renders[i].second()};
+  });
 
   std::error_code ec;
   std::filesystem::create_directories(options.output_dir / "previews", ec);

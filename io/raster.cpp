@@ -231,6 +231,10 @@ void Canvas::blend_coverage(const std::vector<float>& coverage, int x0, int y0, 
 }
 
 void Canvas::draw_line(Vec2 a, Vec2 b, double width_px, Rgb color) {
+  draw_line(a, b, width_px, color, 0, height());
+}
+
+void Canvas::draw_line(Vec2 a, Vec2 b, double width_px, Rgb color, int row_begin, int row_end) {
   // One segment cannot overlap itself, so it blends directly (no coverage buffer; previews
   // draw one call per toolpath segment).
   if (!(width_px > 0)) return;
@@ -241,9 +245,15 @@ void Canvas::draw_line(Vec2 a, Vec2 b, double width_px, Rgb color) {
   const double len2 = dot(ab, ab);
   const double inv_len2 = len2 > 0 ? 1.0 / len2 : 0.0;
   const double reach = half + 0.5;  // beyond this distance the coverage is 0
-  for (int y = box.y0; y < box.y1; ++y) {
+  const int y_end = std::min(box.y1, row_end);
+  for (int y = std::max(box.y0, row_begin); y < y_end; ++y) {
     const auto [xs, xe] = capsule_row(a, b, reach, y, box.x0, box.x1);
+    const std::uint8_t* row = image_.at(0, y);
     for (int x = xs; x < xe; ++x) {
+      // Blending a colour over itself leaves it as it is: skip the arithmetic (a part's every
+      // layer drawn onto one emboss map paints most pixels many times over).
+      const std::uint8_t* px = row + 3 * static_cast<std::size_t>(x);
+      if (px[0] == color.r && px[1] == color.g && px[2] == color.b) continue;
       const Vec2 ap{x + 0.5 - a.x, y + 0.5 - a.y};
       const double t = std::clamp(dot(ap, ab) * inv_len2, 0.0, 1.0);
       const Vec2 off = ap - ab * t;

@@ -65,6 +65,10 @@ class Canvas {
   /// A segment `width_px` wide with round caps, anti-aliased (coverage from the distance of
   /// each pixel centre to the segment). Endpoints in pixel coordinates.
   void draw_line(Vec2 a, Vec2 b, double width_px, Rgb color);
+  /// The same, touching only pixel rows [row_begin, row_end). Drawing a picture band by band
+  /// with the same calls in the same order gives the same pixels as drawing it whole, so bands
+  /// may be drawn in parallel.
+  void draw_line(Vec2 a, Vec2 b, double width_px, Rgb color, int row_begin, int row_end);
   /// Consecutive segments; joints are drawn once (no double blending where segments meet).
   void draw_polyline(std::span<const Vec2> points, double width_px, Rgb color, bool closed = false);
   /// Fills the rings with the even-odd rule (so holes given as further rings stay empty),

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/format.hpp"
+#include "core/parallel.hpp"
 
 namespace vgrade::io {
 
@@ -147,6 +148,15 @@ Canvas render_emboss_map(const Toolpaths& paths, std::size_t channel, Vec3 u_axi
   const View view = fit_view(lo, hi, options.width_px - right_margin, options.height_px, 28);
 
   // Two passes: nominal segments first, modulated ones on top, so the picture shows through.
+  // A part's every segment lands on this one picture (Benchy: 145k), so the strokes are listed
+  // once and drawn band by band in parallel; every pixel sees the same strokes in the same
+  // order at any thread count.
+  struct Stroke {
+    Vec2 a, b;
+    double thick;
+    Rgb color;
+  };
+  std::vector<Stroke> strokes;
   for (int pass = 0; pass < 2; ++pass)
     for (const LayerToolpaths& l : paths.layers) {
       const double thick = std::max(1.0, l.height_mm * view.px_per_mm);
@@ -157,11 +167,22 @@ Canvas render_emboss_map(const Toolpaths& paths, std::size_t channel, Vec3 u_axi
           const double value = l.channel(i, channel);
           const bool modulated = std::fabs(value - nominal) > 1e-9;
           if (modulated != (pass == 1)) continue;
-          const Vec2 a = view.to_px(project(l, i)), b = view.to_px(project(l, i + 1));
-          canvas.draw_line(a, b, thick, modulated ? scale(value) : kNominalGrey);
+          strokes.push_back({view.to_px(project(l, i)), view.to_px(project(l, i + 1)), thick,
+                             modulated ? scale(value) : kNominalGrey});
         }
       }
     }
+  constexpr int kBandRows = 32;
+  const int bands = (canvas.height() + kBandRows - 1) / kBandRows;
+  for_each_index(static_cast<std::size_t>(bands), [&](std::size_t band) {
+    const int y0 = static_cast<int>(band) * kBandRows;
+    const int y1 = std::min(canvas.height(), y0 + kBandRows);
+    for (const Stroke& s : strokes) {
+      const double reach = 0.5 * s.thick + 1.0;
+      if (std::min(s.a.y, s.b.y) - reach >= y1 || std::max(s.a.y, s.b.y) + reach < y0) continue;
+      canvas.draw_line(s.a, s.b, s.thick, s.color, y0, y1);
+    }
+  });
   canvas.draw_text(8, 8, options.title.empty() ? "EMBOSS MAP" : options.title, {0, 0, 0}, 2);
   draw_legend(canvas, options.width_px - right_margin + 8, 40, options.height_px - 80, scale,
               legend);

@@ -1,5 +1,9 @@
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <random>
+#include <set>
 #include <vector>
 
 #include "io/colormap.hpp"
@@ -192,4 +196,60 @@ TEST_CASE("Legend bar: max at the top, min at the bottom, labelled ticks", "[io]
   io::Canvas d(80, 140, kWhite);
   io::draw_legend(d, 10, 20, 100, scale, opts);
   CHECK(io::encode_png(c.image()) == io::encode_png(d.image()));
+}
+
+namespace {
+// draw_line as specified, pixel by pixel over the whole canvas: coverage min(r − d, 1) within
+// r = width/2 + 0.5 of the segment, blended over what is there.
+void reference_line(io::Canvas& c, Vec2 a, Vec2 b, double width_px, Rgb color) {
+  const Vec2 ab = b - a;
+  const double len2 = dot(ab, ab);
+  const double inv_len2 = len2 > 0 ? 1.0 / len2 : 0.0;
+  const double reach = 0.5 * width_px + 0.5;
+  for (int y = 0; y < c.height(); ++y)
+    for (int x = 0; x < c.width(); ++x) {
+      const Vec2 ap{x + 0.5 - a.x, y + 0.5 - a.y};
+      const double t = std::clamp(dot(ap, ab) * inv_len2, 0.0, 1.0);
+      const Vec2 off = ap - ab * t;
+      const double d2 = dot(off, off);
+      if (d2 < reach * reach) c.blend_pixel(x, y, color, std::min(reach - std::sqrt(d2), 1.0));
+    }
+}
+}  // namespace
+
+TEST_CASE("Overdrawn lines match the per-pixel definition; bands drawn apart match the whole",
+          "[io][raster]") {
+  // Many overlapping strokes in few colours: most pixels get the same colour blended over
+  // itself again, which draw_line skips; the pixels must not change for it.
+  std::mt19937 rng(20261215);
+  std::uniform_real_distribution<double> pos(-5.0, 85.0), wid(0.3, 6.0);
+  const std::array<Rgb, 3> colours{Rgb{205, 205, 205}, Rgb{20, 90, 200}, Rgb{205, 205, 205}};
+  struct Stroke {
+    Vec2 a, b;
+    double w;
+    Rgb c;
+  };
+  std::vector<Stroke> strokes;
+  for (int i = 0; i < 600; ++i) {
+    const Vec2 a{pos(rng), pos(rng)};
+    const Vec2 b = i % 7 == 0 ? a : Vec2{a.x + 0.25 * (pos(rng) - 40), a.y + 0.25 * (pos(rng) - 40)};
+    strokes.push_back({a, b, wid(rng), colours[static_cast<std::size_t>(i) % 3]});
+  }
+  io::Canvas fast(80, 70, kWhite), slow(80, 70, kWhite), banded(80, 70, kWhite);
+  for (const Stroke& s : strokes) {
+    fast.draw_line(s.a, s.b, s.w, s.c);
+    reference_line(slow, s.a, s.b, s.w, s.c);
+  }
+  for (int y0 = 0; y0 < banded.height(); y0 += 9)  // band by band, each with every stroke
+    for (const Stroke& s : strokes) banded.draw_line(s.a, s.b, s.w, s.c, y0, y0 + 9);
+  CHECK(fast.image().pixels == slow.image().pixels);
+  CHECK(banded.image().pixels == fast.image().pixels);
+  // Not vacuous: both colours and blends show.
+  std::set<std::array<std::uint8_t, 3>> seen;
+  for (int y = 0; y < fast.height(); ++y)
+    for (int x = 0; x < fast.width(); ++x) {
+      const Rgb p = fast.pixel(x, y);
+      seen.insert({p.r, p.g, p.b});
+    }
+  CHECK(seen.size() > 20);
 }
