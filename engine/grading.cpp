@@ -192,12 +192,14 @@ class PathGrader {
     for (std::size_t i = 0; i < w.pieces.size(); ++i) w.pieces[i].value = jump_values_[i];
   }
 
-  /// Samples on both sides of every exact jump, locate_tolerance_mm apart, merged into the
-  /// channel's samples: the jump is then located without bisection.
+  /// Samples on both sides of every exact jump, half of locate_tolerance_mm apart (clear of the
+  /// bisection's stop at locate_tolerance_mm, which would otherwise split the pair off-centre
+  /// when rounding makes the gap a hair wider), merged into the channel's samples: the jump is
+  /// then located without bisection.
   void add_jump_samples(std::size_t c, const PathGeometry& geometry, ChannelWork& w) {
     if (jumps_.empty()) return;
     const double total = geometry.total_length();
-    const double half = 0.5 * options_.locate_tolerance_mm;
+    const double half = 0.25 * options_.locate_tolerance_mm;
     jump_points_.clear();
     jump_s_.clear();
     for (double s : jumps_)
@@ -208,11 +210,24 @@ class PathGrader {
     jump_values_.assign(jump_points_.size(), 0.0);
     sampler_.sample(c, jump_points_, layer_, jump_values_);
     stats_.samples += jump_points_.size();
+    // A sample between a jump's pair would split it off-centre: drop it, so the piece
+    // boundary (the pair's midpoint) is the jump itself.
+    jump_centres_.assign(jumps_.begin(), jumps_.end());
+    std::sort(jump_centres_.begin(), jump_centres_.end());
+    const auto inside_pair = [&](double q) {
+      const auto it = std::lower_bound(jump_centres_.begin(), jump_centres_.end(), q);
+      return (it != jump_centres_.end() && *it - q < half) ||
+             (it != jump_centres_.begin() && q - *std::prev(it) < half);
+    };
     refined_.clear();
     refined_.reserve(w.samples.size() + jump_s_.size());
     std::size_t i = 0, j = 0;
     while (i < w.samples.size() || j < jump_s_.size()) {
       if (j == jump_s_.size() || (i < w.samples.size() && w.samples[i].s <= jump_s_[j])) {
+        if (inside_pair(w.samples[i].s) && w.samples[i].s > 0.0 && w.samples[i].s < total) {
+          ++i;
+          continue;
+        }
         refined_.push_back(w.samples[i++]);
       } else {
         refined_.push_back({jump_s_[j], jump_values_[j]});
@@ -555,7 +570,7 @@ class PathGrader {
   std::vector<double> values_;
   std::vector<Sample> refined_;
   std::vector<double> breaks_;
-  std::vector<double> jumps_, jump_t_, jump_s_, jump_values_;
+  std::vector<double> jumps_, jump_t_, jump_s_, jump_values_, jump_centres_;
   std::vector<Vec3> jump_points_;
 };
 

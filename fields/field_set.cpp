@@ -75,6 +75,7 @@ struct CompiledField {
   Kind kind = Kind::Region;
   int sdf = -1;      // region / ramp
   int section = -1;  // region evaluated from exact sections (index into Impl::sections)
+  int sign_section = -1;  // ramp or blended region: the sign of d from this exact section
   RegionField region;
   RampField ramp;
   int expression = -1;  // index into Impl::expressions
@@ -86,7 +87,8 @@ struct CompiledChannel {
   ChannelSpec spec;
   std::vector<CompiledField> fields;
   std::vector<int> sdfs;      // distance grids this channel reads (sorted, unique)
-  std::vector<int> sections;  // exact sections this channel reads (sorted, unique)
+  std::vector<int> sections;  // exact sections whose boundary this channel jumps at
+  bool planar = false;        // some field reads an exact section (points go to the plane)
   bool piecewise_constant = false;  // every field is a section region
 };
 
@@ -231,6 +233,23 @@ const FieldSetReport& FieldSet::report() const { return impl().report; }
 
 namespace {
 
+// The field's distance at the current point: the grid's, with its sign from the part's exact
+// section where there is one (so inside and outside agree with the section regions exactly).
+double signed_distance(const FieldSet::Impl& im, const CompiledField& f, const Sampler::State& s) {
+  const double d = s.d_now[static_cast<std::size_t>(f.sdf)];
+  if (f.sign_section < 0) return d;
+  const auto layer = static_cast<std::size_t>(s.layer);
+  return im.sections[static_cast<std::size_t>(f.sign_section)][layer].contains(s.planar)
+             ? -std::fabs(d)
+             : std::fabs(d);
+}
+
+// Whether a ramp's value jumps where d crosses 0 (the part's surface).
+bool jumps_at_surface(const RampField& r) {
+  if (r.d_from_mm == r.d_to_mm) return r.d_from_mm == 0.0;
+  return !r.clamp && (r.d_from_mm == 0.0 || r.d_to_mm == 0.0);
+}
+
 // Value and weight of one field at the sampler's current point (x, y, z, d_now set).
 bool eval_field(const FieldSet::Impl& im, const CompiledField& f, Sampler::State& s, Vec3 p,
                 double& v, double& w) {
@@ -243,7 +262,7 @@ bool eval_field(const FieldSet::Impl& im, const CompiledField& f, Sampler::State
                                                                                       : 0.0;
         return w > 0.0;
       }
-      const double d = s.d_now[static_cast<std::size_t>(f.sdf)];
+      const double d = signed_distance(im, f, s);
       const double half = 0.5 * f.region.blend_mm;
       v = f.region.value;
       if (half <= 0.0) {
@@ -255,7 +274,7 @@ bool eval_field(const FieldSet::Impl& im, const CompiledField& f, Sampler::State
     }
     case Kind::Ramp: {
       const RampField& r = f.ramp;
-      const double d = s.d_now[static_cast<std::size_t>(f.sdf)];
+      const double d = signed_distance(im, f, s);
       double t;
       if (r.d_to_mm == r.d_from_mm) {
         t = d < r.d_from_mm ? 0.0 : 1.0;
@@ -337,7 +356,7 @@ void FieldSet::sample(std::size_t channel, std::span<const Vec3> pts, int layer,
       s.z = p.z;
       for (int g : ch.sdfs)
         s.d_now[static_cast<std::size_t>(g)] = s.d_block[static_cast<std::size_t>(g)][i];
-      if (!ch.sections.empty()) s.planar = im.on_plane(p, layer);
+      if (ch.planar) s.planar = im.on_plane(p, layer);
       double result = nominal;
       double v = 0.0, w = 0.0;
       switch (rule) {
@@ -658,7 +677,12 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
               if (!sectioned)
                 need_distance(needs, spec.mesh, m, -0.5 * spec.blend_mm, 0.5 * spec.blend_mm);
               field_parts[c][i] = spec.mesh;
-              f.section = sectioned ? 0 : -1;  // resolved to an index once sections exist
+              // Markers, resolved to indices once sections exist.
+              f.section = sectioned ? 0 : -1;
+              f.sign_section =
+                  !sectioned && options.sections && options.sections->parts.count(spec.mesh) > 0
+                      ? 0
+                      : -1;
             } else if constexpr (std::is_same_v<T, RampField>) {
               f.kind = Kind::Ramp;
               f.ramp = spec;
@@ -667,6 +691,8 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
               need_distance(needs, part, m, std::min(spec.d_from_mm, spec.d_to_mm),
                             std::max(spec.d_from_mm, spec.d_to_mm));
               field_parts[c][i] = part;
+              f.sign_section =
+                  options.sections && options.sections->parts.count(part) > 0 ? 0 : -1;
             } else if constexpr (std::is_same_v<T, ExpressionField>) {
               f.kind = Kind::Expression;
               f.expression = static_cast<int>(im->expressions.size());
@@ -760,13 +786,17 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
 
 std::vector<std::string> parts_for_sections(
     const std::vector<ChannelSpec>& channels,
-    const std::map<std::string, const TriangleMesh*>& meshes, const SdfSettings& settings) {
+    const std::map<std::string, const TriangleMesh*>& meshes, const SdfSettings& settings,
+    const std::string& build_part_name) {
   if (!settings.exact_sections) return {};
   std::set<std::string> names;
   for (const ChannelSpec& ch : channels)
-    for (const FieldSpec& f : ch.fields)
-      if (const auto* r = std::get_if<RegionField>(&f.kind); r && r->blend_mm == 0.0)
+    for (const FieldSpec& f : ch.fields) {
+      if (const auto* r = std::get_if<RegionField>(&f.kind)) names.insert(r->mesh);
+      if (const auto* r = std::get_if<RampField>(&f.kind); r && !r->mesh.empty())
         names.insert(r->mesh);
+    }
+  names.erase(build_part_name);
   std::vector<std::string> out;
   for (const std::string& n : names) {
     const auto it = meshes.find(n);
@@ -825,7 +855,8 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
   std::set<std::string> sectioned;
   for (std::size_t c = 0; c < im->channels.size(); ++c)
     for (std::size_t i = 0; i < im->channels[c].fields.size(); ++i)
-      if (im->channels[c].fields[i].section >= 0) sectioned.insert(field_parts[c][i]);
+      if (im->channels[c].fields[i].section >= 0 || im->channels[c].fields[i].sign_section >= 0)
+        sectioned.insert(field_parts[c][i]);
   if (!sectioned.empty()) {
     const PlanarSections& ps = *options.sections;
     im->to_slicing = ps.to_slicing;
@@ -864,6 +895,13 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
       } else if (f.kind == Kind::Region || f.kind == Kind::Ramp) {
         f.sdf = im->sdf_index(field_parts[c][i]);
         used.insert(f.sdf);
+        if (f.sign_section >= 0) {
+          f.sign_section = im->section_index(field_parts[c][i]);
+          if (f.sign_section < 0) throw InternalError("build_field_set: unresolved section");
+          cc.planar = true;
+          if (f.kind == Kind::Ramp && jumps_at_surface(f.ramp))
+            used_sections.insert(f.sign_section);
+        }
       } else if (f.kind == Kind::Expression) {
         auto& e = im->expressions[static_cast<std::size_t>(f.expression)];
         for (std::size_t k = 0; k < e.distance_vars.size(); ++k) {
@@ -878,6 +916,7 @@ FieldSet build_field_set(const std::vector<ChannelSpec>& channels,
       if (g < 0) throw InternalError("build_field_set: unresolved section");
     cc.sdfs.assign(used.begin(), used.end());
     cc.sections.assign(used_sections.begin(), used_sections.end());
+    cc.planar = cc.planar || !cc.sections.empty();
     cc.piecewise_constant =
         !cc.fields.empty() && std::all_of(cc.fields.begin(), cc.fields.end(),
                                           [](const CompiledField& f) { return f.section >= 0; });

@@ -9,6 +9,10 @@
 ///   shape((blend/2 - d) / blend) with shape = the field's Continuity. blend_mm = 0: w = 1 for
 ///   d <= 0, else 0 (the surface counts as inside). Without a blend and with PlanarSections
 ///   for its part, w = 1 inside the part's exact section on the layer's plane, else 0.
+/// - With PlanarSections for its part, a ramp's or a blended region's d is the grid's |d|,
+///   negative inside the part's exact section and positive outside, so a ramp that starts or
+///   stops at the surface (clamp off, d_from or d_to 0) jumps exactly at the section's boundary
+///   (reported by section_crossings) and agrees with the part's section regions.
 /// - Ramp: t = (d - d_from) / (d_to - d_from); v = value_from + shape(t)·(value_to - value_from),
 ///   w = 1 for t in [0, 1]; outside, t is clamped to [0, 1] when `clamp`, else w = 0.
 ///   d_from == d_to is a step (t = 0 below, 1 at or above). An empty mesh = the build part.
@@ -98,13 +102,15 @@ struct FieldSetReport {
   std::vector<std::string> warnings;      ///< user-facing
 };
 
-/// The parts exact sections would serve: those a region field without a blend refers to,
-/// whose mesh is closed (an open mesh's sign comes from the grid's ray vote instead). Sorted;
-/// none when settings.exact_sections is off.
+/// The parts exact sections would serve: those a region or a ramp refers to, other than the
+/// build part, whose mesh is closed (an open mesh's sign comes from the grid's ray vote
+/// instead). A region without a blend is then evaluated from them alone; a ramp or a blended
+/// region still reads the grid's distance but takes its sign from the section. Sorted; none
+/// when settings.exact_sections is off.
 std::vector<std::string> parts_for_sections(
     const std::vector<ChannelSpec>& channels,
     const std::map<std::string, const TriangleMesh*>& meshes_by_part_name,
-    const SdfSettings& settings = {});
+    const SdfSettings& settings = {}, const std::string& build_part_name = {});
 
 class Sampler;
 
@@ -144,11 +150,12 @@ class FieldSet {
   /// True when every field of `channel` is evaluated from exact sections, so its value is
   /// constant between the crossings section_crossings reports.
   bool piecewise_constant(std::size_t channel) const;
-  /// True when some field of `channel` is evaluated from exact sections.
+  /// True when the value of `channel` may jump at an exact section's boundary (a section
+  /// region, or a ramp that starts or stops at a sectioned part's surface).
   bool has_sections(std::size_t channel) const;
   /// Appends the parameters t in [0, 1] at which the segment a→b (job frame, on layer
-  /// `layer`'s plane) crosses the section boundary of any section-evaluated field of
-  /// `channel`; unsorted, possibly repeated. Nothing when the channel has none.
+  /// `layer`'s plane) crosses the boundary of a section `channel` may jump at (see
+  /// has_sections); unsorted, possibly repeated. Nothing when the channel has none.
   void section_crossings(std::size_t channel, Vec3 a, Vec3 b, int layer,
                          std::vector<double>& t) const;
   /// The finest voxel of the grids built (0 when there are none).

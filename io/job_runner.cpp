@@ -556,7 +556,7 @@ void check_job(const Job& job, std::vector<std::string>* warnings) {
   attributed(job, "channels", [&] {
     const auto meshes = meshes_by_name(parts);
     fields::PlanarSections sections;
-    for (const std::string& name : fields::parts_for_sections(job.channels, meshes, job.sdf))
+    for (const std::string& name : fields::parts_for_sections(job.channels, meshes, job.sdf, build.name))
       sections.parts[name];
     fields::FieldSetOptions options;
     options.sections = &sections;
@@ -629,10 +629,11 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
     t0 = Clock::now();
     const auto meshes = meshes_by_name(parts);
     // Regions without a blend on closed parts are evaluated from exact cross-sections at the
-    // planes the grader samples (each layer's mid-height), with no distance grid.
+    // planes the grader samples (each layer's mid-height), with no distance grid; ramps and
+    // blends on such parts take the sign of their distance from them.
     fields::PlanarSections sections;
     const std::vector<std::string> sectioned =
-        fields::parts_for_sections(job.channels, meshes, job.sdf);
+        fields::parts_for_sections(job.channels, meshes, job.sdf, build.name);
     if (!sectioned.empty()) {
       sections.to_slicing = stack.to_machine.inverse();
       sections.plane_z.resize(stack.layers.size());

@@ -198,7 +198,9 @@ TEST_CASE("a region without a blend is evaluated from exact sections, with no gr
           "[fields][sections]") {
   const std::map<std::string, const TriangleMesh*> meshes{{"cube", &cube()}};
   CHECK(parts_for_sections({cube_channel(0.0)}, meshes) == std::vector<std::string>{"cube"});
-  CHECK(parts_for_sections({cube_channel(0.5)}, meshes).empty());  // a blend needs distances
+  // A blend reads the grid's distance, signed by the section; the build part gets none.
+  CHECK(parts_for_sections({cube_channel(0.5)}, meshes) == std::vector<std::string>{"cube"});
+  CHECK(parts_for_sections({cube_channel(0.0)}, meshes, {}, "cube").empty());
 
   const PlanarSections sections = cube_sections();
   FieldSetOptions options;
@@ -252,4 +254,61 @@ TEST_CASE("a region without a blend is evaluated from exact sections, with no gr
   CHECK_NOTHROW(check_field_set({cube_channel(0.0)}, meshes, st, "cube", tight));
   tight.sections = nullptr;
   CHECK_THROWS_AS(check_field_set({cube_channel(0.0)}, meshes, st, "cube", tight), InputError);
+}
+
+TEST_CASE("a ramp on a sectioned part takes its sign from the section and jumps on it",
+          "[fields][sections]") {
+  // Sections a little wider than the cube (x up to 8.3): the grid says x = 8.15 is outside,
+  // the section says inside, and the section decides.
+  PlanarSections sections;
+  for (double z : {1.0, 3.0}) {
+    sections.plane_z.push_back(z);
+    sections.parts["cube"].push_back({{{{0, 0}, {8.3, 0}, {8.3, 8}, {0, 8}}, {}}});
+  }
+  auto halo = [](bool clamp) {
+    ChannelSpec ch;
+    ch.name = "power_w";
+    ch.nominal = 1000.0;
+    RampField r;
+    r.mesh = "cube";
+    r.d_from_mm = 0.0;
+    r.d_to_mm = 2.0;
+    r.value_from = 1200.0;
+    r.value_to = 1000.0;
+    r.clamp = clamp;
+    ch.fields.push_back({"halo", r});
+    return ch;
+  };
+  const std::map<std::string, const TriangleMesh*> meshes{{"cube", &cube()}};
+  FieldSetOptions options;
+  options.sections = &sections;
+  SdfSettings st;
+  st.voxel_mm = 0.25;
+  const FieldSet signed_set = build_field_set({halo(false)}, meshes, st, "other", options);
+  const FieldSet grid_only = build_field_set({halo(false)}, meshes, st, "other");
+  CHECK(signed_set.sdf_names() == std::vector<std::string>{"cube"});
+  CHECK(signed_set.has_sections(0));
+  CHECK_FALSE(grid_only.has_sections(0));
+  Sampler a(signed_set), b(grid_only);
+  auto at = [](const FieldSet& fs, Sampler& s, Vec3 p) {
+    double v = 0;
+    fs.sample(0, std::span<const Vec3>(&p, 1), 0, std::span<double>(&v, 1), s);
+    return v;
+  };
+  CHECK(at(signed_set, a, {8.15, 4, 1}) == 1000.0);  // inside the section: no halo
+  CHECK(at(grid_only, b, {8.15, 4, 1}) == Approx(1185.0).margin(2.0));
+  CHECK(at(signed_set, a, {9.0, 4, 1}) == Approx(1100.0).margin(2.0));  // 1 mm out
+  CHECK(at(signed_set, a, {4, 4, 1}) == 1000.0);
+  // The jump is where the segment leaves the section, x = 8.3, not the grid's x = 8.
+  std::vector<double> t;
+  signed_set.section_crossings(0, {-2, 4, 3}, {10, 4, 3}, 1, t);
+  std::sort(t.begin(), t.end());
+  REQUIRE(t.size() == 2);
+  CHECK(t[0] == Approx(2.0 / 12.0).epsilon(1e-14));
+  CHECK(t[1] == Approx(10.3 / 12.0).epsilon(1e-14));
+  // A clamped ramp is continuous at the surface: signed by the section, no jumps to find.
+  const FieldSet clamped = build_field_set({halo(true)}, meshes, st, "other", options);
+  CHECK_FALSE(clamped.has_sections(0));
+  Sampler c(clamped);
+  CHECK(at(clamped, c, {8.15, 4, 1}) == Approx(1200.0).margin(1e-9));  // d = -0.15 clamps to 0
 }

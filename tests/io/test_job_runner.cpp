@@ -148,6 +148,55 @@ TEST_CASE("emboss splits from a distance grid agree with exact clipping within h
   }
 }
 
+TEST_CASE("a halo ramp around a sectioned child jumps exactly on the child's section",
+          "[io][run][sections]") {
+  // Power 1200 W on the leaf's surface falling to the nominal 1000 W 2 mm out, nothing inside:
+  // its distance comes from the leaf's grid, its sign from the leaf's exact sections, so it
+  // jumps exactly where the ESP region does.
+  io::Job job = wall_job(0.0);
+  fields::ChannelSpec power;
+  power.name = "power_w";
+  power.nominal = 1000;
+  power.tolerance = 10;
+  fields::RampField halo;
+  halo.mesh = "leaf";
+  halo.d_from_mm = 0.0;
+  halo.d_to_mm = 2.0;
+  halo.value_from = 1200;
+  halo.value_to = 1000;
+  halo.clamp = false;
+  power.fields.push_back({"halo", halo});
+  job.channels.push_back(power);
+  job.sdf.voxel_mm = 0.25;
+  const io::JobResult r = io::compute_job(job);
+  REQUIRE(r.fields);
+  CHECK(r.fields->sdf_names() == std::vector<std::string>{"leaf"});  // the halo's grid only
+  const std::size_t leaf_index = static_cast<std::size_t>(job.find_part("leaf"));
+  const LayerStack leaf = slice_mesh_at_layers(r.parts[leaf_index].mesh, r.stack);
+  const auto esp = static_cast<std::size_t>(r.graded.channels.index_of("esp"));
+  const auto pw = static_cast<std::size_t>(r.graded.channels.index_of("power_w"));
+  std::size_t esp_changes = 0, power_jumps = 0, jumps_on_section = 0, ramp_pieces = 0;
+  for (std::size_t li = 0; li < r.graded.layers.size(); ++li) {
+    const LayerToolpaths& l = r.graded.layers[li];
+    for (const Path& p : l.paths) {
+      if (p.kind == PathKind::Travel) continue;
+      for (std::uint32_t k = 1; k + 1 < p.count; ++k) {
+        const std::size_t i = p.first + k;
+        if (l.channel(i, esp) != l.channel(i - 1, esp)) ++esp_changes;
+        const double jump = std::fabs(l.channel(i, pw) - l.channel(i - 1, pw));
+        if (jump > 0.0 && jump < 150.0) ++ramp_pieces;
+        if (jump < 150.0) continue;  // a step of the ramp, not its jump at the surface
+        ++power_jumps;
+        if (distance_to_rings(l.points[i], leaf.layers[li].polygons) <= 1e-6) ++jumps_on_section;
+      }
+    }
+  }
+  CHECK(esp_changes > 100);
+  CHECK(power_jumps == esp_changes);
+  CHECK(jumps_on_section == power_jumps);
+  CHECK(ramp_pieces > esp_changes);  // and it ramps down outside
+}
+
 TEST_CASE("the wall is two open skeleton beads per layer and the G-code is ORNL-style",
           "[io][run][emboss]") {
   const io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
