@@ -347,7 +347,7 @@ void FieldSet::sample(std::size_t channel, std::span<const Vec3> pts, int layer,
     for (int g : ch.sdfs) {
       auto& buf = s.d_block[static_cast<std::size_t>(g)];
       buf.resize(kBlock);
-      s.sdf[static_cast<std::size_t>(g)].sample(block, std::span<double>(buf.data(), n));
+      s.sdf[static_cast<std::size_t>(g)].distance(block, std::span<double>(buf.data(), n));
     }
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 p = block[i];
@@ -442,7 +442,7 @@ void FieldSet::sample_sdf(const std::string& name, std::span<const Vec3> pts,
   const int g = impl().sdf_index(name);
   if (g < 0) throw InputError("", name, "no distance grid for part '" + name + "'");
   if (out.size() != pts.size()) throw InternalError("FieldSet::sample_sdf: size mismatch");
-  sampler.state().sdf[static_cast<std::size_t>(g)].sample(pts, out);
+  sampler.state().sdf[static_cast<std::size_t>(g)].distance(pts, out);
 }
 
 void FieldSet::sample_sdf_gradient(const std::string& name, std::span<const Vec3> pts,

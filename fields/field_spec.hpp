@@ -112,6 +112,10 @@ struct SdfSettings {
   /// Evaluate regions without a blend on closed parts from their exact per-layer
   /// cross-sections instead of a grid (see PlanarSections); false forces grids everywhere.
   bool exact_sections = true;
+  /// Distances from a grid are exact distances to the mesh triangles nearest the sample (the
+  /// nearest triangles of the 8 voxel corners around it, kept with the grid), signed by the
+  /// grid; false: trilinear between voxel centres.
+  bool exact_distances = true;
   /// Per-mesh voxel size overriding voxel_mm (a fine grid for a small logo, a coarse one for a
   /// smooth ramp deep into a large part), keyed by part name.
   std::map<std::string, double> mesh_voxel_mm;

@@ -12,6 +12,7 @@
 
 #include <openvdb/openvdb.h>
 #include <openvdb/io/Stream.h>
+#include <openvdb/math/Proximity.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -35,7 +36,9 @@ void ensure_openvdb_initialized() {
 }
 
 std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std::string& name,
-                                         double h, double exterior_mm, double interior_mm) {
+                                         double h, double exterior_mm, double interior_mm,
+                                         openvdb::Int32Grid::Ptr nearest = nullptr,
+                                         const TriangleMesh* mesh = nullptr) {
   auto impl = std::make_shared<SdfGrid::Impl>();
   impl->grid = std::move(grid);
   impl->name = name;
@@ -44,6 +47,42 @@ std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std
   impl->interior_band_mm = interior_mm;
   impl->active_voxels = impl->grid->activeVoxelCount();
   impl->memory_bytes = impl->grid->memUsage();
+  if (nearest && mesh) {
+    impl->nearest = std::move(nearest);
+    impl->triangles.reserve(mesh->faces.size());
+    const double s = 1.0 / h;
+    for (const auto& f : mesh->faces) {
+      std::array<openvdb::Vec3d, 3> t;
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 v = mesh->vertices[f[static_cast<std::size_t>(k)]];
+        t[static_cast<std::size_t>(k)] = openvdb::Vec3d(v.x * s, v.y * s, v.z * s);
+      }
+      impl->triangles.push_back(t);
+    }
+    // Per vertex its triangles, then per triangle the union over its corners.
+    std::vector<std::uint32_t> vstart(mesh->vertices.size() + 1, 0), vtri(3 * mesh->faces.size());
+    for (const auto& f : mesh->faces)
+      for (auto v : f) ++vstart[v + 1];
+    for (std::size_t v = 0; v < mesh->vertices.size(); ++v) vstart[v + 1] += vstart[v];
+    std::vector<std::uint32_t> fill(vstart.begin(), vstart.end() - 1);
+    for (std::uint32_t t = 0; t < mesh->faces.size(); ++t)
+      for (auto v : mesh->faces[t]) vtri[fill[v]++] = t;
+    impl->around_start.assign(1, 0);
+    for (std::uint32_t t = 0; t < mesh->faces.size(); ++t) {
+      const std::size_t begin = impl->around.size();
+      for (auto v : mesh->faces[t])
+        for (std::uint32_t k = vstart[v]; k < vstart[v + 1]; ++k)
+          if (vtri[k] != t) impl->around.push_back(vtri[k]);
+      std::sort(impl->around.begin() + static_cast<std::ptrdiff_t>(begin), impl->around.end());
+      impl->around.erase(std::unique(impl->around.begin() + static_cast<std::ptrdiff_t>(begin),
+                                     impl->around.end()),
+                         impl->around.end());
+      impl->around_start.push_back(static_cast<std::uint32_t>(impl->around.size()));
+    }
+    impl->memory_bytes += impl->nearest->memUsage() +
+                          impl->triangles.size() * sizeof(impl->triangles.front()) +
+                          (impl->around.size() + impl->around_start.size()) * 4;
+  }
   const openvdb::CoordBBox ab = impl->grid->evalActiveVoxelBoundingBox();
   if (!ab.empty()) {
     impl->active_bbox.extend({ab.min().x() * h, ab.min().y() * h, ab.min().z() * h});
@@ -241,6 +280,8 @@ void SdfGrid::sample(std::span<const Vec3> pts, std::span<double> out) const {
   }, auto_policy(pts.size(), 4096), 4096);
 }
 
+bool SdfGrid::has_nearest_triangles() const { return impl().nearest != nullptr; }
+
 double SdfGrid::sample_uncached(Vec3 p) const {
   const Impl& im = impl();
   openvdb::FloatGrid::ConstAccessor acc = im.grid->getConstAccessor();
@@ -249,11 +290,15 @@ double SdfGrid::sample_uncached(Vec3 p) const {
 }
 
 struct SdfGrid::Accessor::State {
-  explicit State(const Impl& im) : reader(im.grid->tree()), inv_voxel(1.0 / im.voxel_mm),
-                                   voxel(im.voxel_mm) {}
+  explicit State(const Impl& im)
+      : reader(im.grid->tree()), inv_voxel(1.0 / im.voxel_mm), voxel(im.voxel_mm), impl(&im) {
+    if (im.nearest) nearest.emplace(im.nearest->tree());
+  }
   CachedTrilinear reader;
   double inv_voxel;
   double voxel;
+  const Impl* impl;
+  std::optional<openvdb::Int32Grid::ConstAccessor> nearest;
 };
 
 SdfGrid::Accessor::Accessor(const SdfGrid& grid) : state_(std::make_unique<State>(grid.impl())) {}
@@ -271,6 +316,66 @@ void SdfGrid::Accessor::sample(std::span<const Vec3> pts, std::span<double> out)
   const std::size_t n = std::min(pts.size(), out.size());
   for (std::size_t i = 0; i < n; ++i)
     out[i] = state_->reader.sample(pts[i].x * s, pts[i].y * s, pts[i].z * s);
+}
+
+double SdfGrid::Accessor::distance(Vec3 p) {
+  State& st = *state_;
+  const double s = st.inv_voxel;
+  const openvdb::Vec3d q(p.x * s, p.y * s, p.z * s);
+  const double phi = st.reader.sample(q[0], q[1], q[2]);
+  if (!st.nearest) return phi;
+  // The nearest triangles of the 8 voxel centres around q: the true nearest triangle of q is
+  // one of them except near a medial surface met between voxels, where the distance is still
+  // within the trilinear reading's error.
+  const openvdb::Coord c0 = openvdb::Coord::floor(q);
+  std::array<openvdb::Int32, 8> ids{};
+  std::size_t n = 0;
+  const auto count = static_cast<openvdb::Int32>(st.impl->triangles.size());
+  for (int k = 0; k < 8; ++k) {
+    const openvdb::Coord c = c0.offsetBy(k >> 2, (k >> 1) & 1, k & 1);
+    openvdb::Int32 id = 0;
+    if (!st.nearest->probeValue(c, id) || id < 0 || id >= count) return phi;
+    if (std::find(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(n), id) ==
+        ids.begin() + static_cast<std::ptrdiff_t>(n))
+      ids[n++] = id;
+  }
+  bool interior = false;  // the best triangle's nearest point lies inside it, off its edges
+  const auto dist2 = [&](std::uint32_t id, bool& inside) {
+    const auto& t = st.impl->triangles[id];
+    openvdb::Vec3d uvw;
+    const openvdb::Vec3d cp = openvdb::math::closestPointOnTriangleToPoint(t[0], t[1], t[2], q, uvw);
+    inside = uvw[0] > 1e-9 && uvw[1] > 1e-9 && uvw[2] > 1e-9;
+    return (cp - q).lengthSqr();
+  };
+  double best = std::numeric_limits<double>::infinity();
+  std::uint32_t best_id = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto id = static_cast<std::uint32_t>(ids[k]);
+    bool inside = false;
+    const double d2 = dist2(id, inside);
+    if (d2 < best || (d2 == best && id < best_id)) best = d2, best_id = id, interior = inside;
+  }
+  // Walk to a nearer triangle around the best one's corners while there is one (the voxel
+  // centres' nearest triangles can miss q's own by a few triangles on a fine mesh).
+  for (int step = 0; step < 16 && !interior; ++step) {
+    const std::uint32_t from = best_id;
+    for (std::uint32_t k = st.impl->around_start[from]; k < st.impl->around_start[from + 1]; ++k) {
+      const std::uint32_t id = st.impl->around[k];
+      bool inside = false;
+      const double d2 = dist2(id, inside);
+      if (d2 < best || (d2 == best && id < best_id)) best = d2, best_id = id, interior = inside;
+    }
+    if (best_id == from) break;
+  }
+  const double d = std::sqrt(best) * st.voxel;
+  return phi < 0.0 ? -std::min(d, st.impl->interior_band_mm)
+                   : std::min(d, st.impl->exterior_band_mm);
+}
+
+void SdfGrid::Accessor::distance(std::span<const Vec3> pts, std::span<double> out) {
+  const std::size_t n = std::min(pts.size(), out.size());
+  if (!state_->nearest) return sample(pts.first(n), out.first(n));
+  for (std::size_t i = 0; i < n; ++i) out[i] = distance(pts[i]);
 }
 
 Vec3 SdfGrid::Accessor::gradient(Vec3 p) {
@@ -340,23 +445,32 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
   std::vector<openvdb::Vec3I> tris;
   tris.reserve(mesh.faces.size());
   for (const auto& f : mesh.faces) tris.emplace_back(f[0], f[1], f[2]);
-  const std::vector<openvdb::Vec4I> quads;
+  // Index-space points as OpenVDB's meshToSignedDistanceField makes them, then its
+  // meshToVolume, which can also return each voxel's nearest triangle.
+  std::vector<openvdb::Vec3s> index_pts(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    index_pts[i] = openvdb::Vec3s(xform->worldToIndex(openvdb::Vec3d(pts[i])));
+  const openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(
+      index_pts, tris);
+  openvdb::Int32Grid::Ptr nearest =
+      settings.exact_distances ? openvdb::Int32Grid::create() : openvdb::Int32Grid::Ptr();
 
   ProgressInterrupter interrupter(progress, "sdf " + name);
   openvdb::FloatGrid::Ptr grid;
   if (closed) {
     report.sign = SignMethod::FloodFill;
     const float in_band = fill ? std::numeric_limits<float>::max() : static_cast<float>(int_vox);
-    grid = openvdb::tools::meshToSignedDistanceField<openvdb::FloatGrid>(
-        interrupter, *xform, pts, tris, quads, static_cast<float>(ext_vox), in_band);
+    grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+        interrupter, adapter, *xform, static_cast<float>(ext_vox), in_band, 0, nearest.get());
     report.exterior_band_mm = ext_vox * h;
     report.interior_band_mm = fill ? std::numeric_limits<double>::infinity() : int_vox * h;
     report.interior_filled = fill;
   } else {
     report.sign = SignMethod::RayVote;
     const float band = static_cast<float>(int_vox);
-    grid = openvdb::tools::meshToUnsignedDistanceField<openvdb::FloatGrid>(interrupter, *xform, pts,
-                                                                         tris, quads, band);
+    grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+        interrupter, adapter, *xform, band, band, openvdb::tools::UNSIGNED_DISTANCE_FIELD,
+        nearest.get());
     if (interrupter.cancelled()) throw InputError("", name, "cancelled");
     // Sign every active voxel by the majority of six half-ray parities (±x, ±y, ±z) through
     // the voxel centre; a hole spoils few of the six rays, so the vote survives it.
@@ -396,7 +510,8 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
   if (interrupter.cancelled() || !grid) throw InputError("", name, "cancelled");
   grid->setName(name);
 
-  auto impl = make_impl(grid, name, h, report.exterior_band_mm, report.interior_band_mm);
+  auto impl = make_impl(grid, name, h, report.exterior_band_mm, report.interior_band_mm,
+                        nearest, &mesh);
   report.active_voxels = impl->active_voxels;
   report.memory_bytes = impl->memory_bytes;
   report.build_seconds =
@@ -410,7 +525,8 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
 
 namespace {
 
-constexpr const char* kFormat = "vgrade-sdf-1";
+// 2: the nearest-triangle grid travels with the distances (exact_distances).
+constexpr const char* kFormat = "vgrade-sdf-2";
 
 
 }  // namespace
@@ -439,12 +555,20 @@ void write_sdf_file(const SdfGrid& grid, const SdfBuildReport& report,
   for (const std::string& w : report.warnings) warnings += w + '\n';
   copy->insertMeta("vgrade_warnings", openvdb::StringMetadata(warnings));
 
-  // The file: a line "vgrade-sdf-1 <payload bytes> <FNV-1a of the payload>", then the grid as
+  // The file: a line "vgrade-sdf-2 <payload bytes> <FNV-1a of the payload>", then the grid as
   // an OpenVDB stream. The header lets a reader reject a truncated, spoiled or foreign file
   // before OpenVDB parses it (OpenVDB can take minutes on a truncated stream).
+  openvdb::GridCPtrVec grids{copy};
+  if (grid.impl().nearest) {
+    openvdb::Int32Grid::Ptr nearest = grid.impl().nearest->copy();
+    nearest->setName("nearest_triangle");
+    nearest->insertMeta("vgrade_triangles", openvdb::Int64Metadata(static_cast<openvdb::Int64>(
+                                                grid.impl().triangles.size())));
+    grids.push_back(nearest);
+  }
   std::ostringstream payload_stream(std::ios::binary);
   try {
-    openvdb::io::Stream(payload_stream).write(openvdb::GridCPtrVec{copy});
+    openvdb::io::Stream(payload_stream).write(grids);
   } catch (const std::exception& e) {
     throw InputError(path.string(), "", std::string("cannot encode the grid: ") + e.what());
   }
@@ -476,7 +600,8 @@ void write_sdf_file(const SdfGrid& grid, const SdfBuildReport& report,
 
 std::string openvdb_version() { return openvdb::getLibraryVersionString(); }
 
-std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuildReport* report) {
+std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuildReport* report,
+                                     const TriangleMesh* mesh) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return std::nullopt;
   ensure_openvdb_initialized();
@@ -495,9 +620,18 @@ std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuild
     std::istringstream payload_stream(payload, std::ios::binary);
     openvdb::io::Stream stream(payload_stream);
     openvdb::GridPtrVecPtr grids = stream.getGrids();
-    if (!grids || grids->size() != 1) return std::nullopt;
+    if (!grids || grids->empty() || grids->size() > 2) return std::nullopt;
     openvdb::FloatGrid::Ptr grid = openvdb::gridPtrCast<openvdb::FloatGrid>(grids->front());
     if (!grid || grid->metaValue<std::string>("vgrade_format") != kFormat) return std::nullopt;
+    // The nearest triangles index the mesh the grid was built from: only with that mesh.
+    openvdb::Int32Grid::Ptr nearest;
+    if (grids->size() == 2) {
+      nearest = openvdb::gridPtrCast<openvdb::Int32Grid>(grids->back());
+      if (!nearest || !mesh ||
+          nearest->metaValue<openvdb::Int64>("vgrade_triangles") !=
+              static_cast<openvdb::Int64>(mesh->faces.size()))
+        return std::nullopt;
+    }
     SdfBuildReport r;
     r.mesh = grid->metaValue<std::string>("vgrade_mesh");
     r.voxel_mm = grid->metaValue<double>("vgrade_voxel_mm");
@@ -529,7 +663,7 @@ std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuild
     if (!(r.voxel_mm > 0.0) || vs[0] != r.voxel_mm || vs[1] != r.voxel_mm || vs[2] != r.voxel_mm)
       return std::nullopt;
     auto impl = make_impl(grid, grid->getName(), r.voxel_mm, r.exterior_band_mm,
-                          r.interior_band_mm);
+                          r.interior_band_mm, nearest, mesh);
     r.active_voxels = impl->active_voxels;
     r.memory_bytes = impl->memory_bytes;
     if (report) *report = std::move(r);

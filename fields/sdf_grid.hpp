@@ -6,6 +6,13 @@
 ///
 /// Outside the stored band a sample returns ±background: |d| is clamped to the band width
 /// (exterior band on the outside, interior band on the inside, in mm), the sign stays correct.
+///
+/// Two readings: `sample` interpolates trilinearly between voxel centres (its error grows
+/// with the voxel where the distance has a kink: at edges, corners and medial surfaces);
+/// `distance` (with SdfSettings::exact_distances, the default) is the exact distance to the
+/// nearest of the triangles nearest the 8 voxel centres around the point, signed by the
+/// trilinear value. On Benchy's hull at 0.4 mm voxels, trilinear is more than 0.05 mm off at
+/// 24 % of toolpath points and `distance` at 0.3 % (0.1 mm trilinear: 1 %).
 
 #include <cstddef>
 #include <cstdint>
@@ -85,6 +92,8 @@ class SdfGrid {
   double sample(Vec3 p) const;
   /// Batch: out[i] = φ(pts[i]); parallel over chunks, one accessor per chunk.
   void sample(std::span<const Vec3> pts, std::span<double> out) const;
+  /// True when the grid keeps each voxel's nearest triangle (so `distance` is exact).
+  bool has_nearest_triangles() const;
 
   /// Per-task cached reader: reuses the OpenVDB accessor and the last leaf touched, so points
   /// near each other are cheap. Not thread-safe; one per task. The SdfGrid must outlive it.
@@ -97,6 +106,11 @@ class SdfGrid {
     /// Trilinear φ at `p` (mm).
     double sample(Vec3 p);
     void sample(std::span<const Vec3> pts, std::span<double> out);
+    /// The signed distance at `p` (mm): the exact distance to the nearest of the 8 corner
+    /// voxels' nearest triangles, with the sign of φ, clamped at the band; φ itself where the
+    /// grid keeps no triangles or a corner lies outside the band.
+    double distance(Vec3 p);
+    void distance(std::span<const Vec3> pts, std::span<double> out);
     /// ∇φ by central differences of the trilinear field over one voxel (1/mm · mm = unitless).
     Vec3 gradient(Vec3 p);
 
@@ -130,16 +144,21 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
                   const VoxelBudget& budget = {});
 
 /// Writes `grid` and its build report to a grid file at `path`: a one-line header (format tag,
-/// payload size, FNV-1a hash) and the grid as an OpenVDB stream with the report as metadata.
+/// payload size, FNV-1a hash) and the grid as an OpenVDB stream with the report as metadata,
+/// followed by its nearest-triangle grid when it has one.
 /// Written through a temporary name in the same folder and renamed, so a reader never sees
 /// half a file. Throws InputError naming the path when it cannot be written.
 void write_sdf_file(const SdfGrid& grid, const SdfBuildReport& report,
                     const std::filesystem::path& path);
 
 /// Reads what write_sdf_file wrote: the same grid (bit for bit) and report (build_seconds 0).
-/// Any failure (missing, truncated, spoiled, another format) is nullopt, never an error: the
-/// caller builds the grid instead. The header is checked before OpenVDB parses anything.
-std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuildReport* report);
+/// A grid kept with its nearest triangles needs the mesh it was built from (`mesh`, the same
+/// faces in the same order; the caller's key guarantees that). Any failure (missing,
+/// truncated, spoiled, another format, nearest triangles but no mesh or another face count)
+/// is nullopt, never an error: the caller builds the grid instead. The header is checked
+/// before OpenVDB parses anything.
+std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuildReport* report,
+                                     const TriangleMesh* mesh = nullptr);
 
 /// The OpenVDB library version ("10.0.1"), for keys of files it wrote.
 std::string openvdb_version();

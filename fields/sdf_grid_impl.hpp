@@ -3,8 +3,10 @@
 /// Internal to fields/ (and the vdb_access.hpp adapter): the OpenVDB side of SdfGrid and a
 /// cached trilinear reader. Includes OpenVDB; never include it from a public fields/ header.
 
+#include <array>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <openvdb/openvdb.h>
 
@@ -21,6 +23,14 @@ struct SdfGrid::Impl {
   BBox3 active_bbox;
   std::uint64_t active_voxels = 0;
   std::uint64_t memory_bytes = 0;
+  /// With SdfSettings::exact_distances: per voxel of the band, the index of the triangle
+  /// nearest its centre (OpenVDB's polygon index grid), and the triangles in index space
+  /// (double precision, from the mesh itself). Null / empty: trilinear only.
+  openvdb::Int32Grid::Ptr nearest;
+  std::vector<std::array<openvdb::Vec3d, 3>> triangles;
+  /// Triangles around each triangle's corners (CSR: around_start per triangle), for the walk
+  /// from the best candidate to the nearest triangle.
+  std::vector<std::uint32_t> around_start, around;
 };
 
 /// Trilinear reads in index space with a cached leaf: when the 2×2×2 stencil lies inside one

@@ -691,7 +691,7 @@ fields::SdfSettings parse_sdf(const Context& ctx, const Json& j) {
   ObjectReader r(
       ctx, j, "fields",
       {"voxel_mm", "band_voxels", "exterior_band_voxels", "interior_band_voxels", "fill_interior",
-       "exact_sections"});
+       "exact_sections", "exact_distances"});
   fields::SdfSettings s;
   s.voxel_mm = r.number("voxel_mm", s.voxel_mm, Range::closed(0.001, 100));
   // band_voxels sets both half-widths; the specific keys override it.
@@ -703,6 +703,7 @@ fields::SdfSettings parse_sdf(const Context& ctx, const Json& j) {
       r.number("interior_band_voxels", s.interior_band_voxels, Range::closed(1, 1000));
   s.fill_interior = r.boolean("fill_interior", s.fill_interior);
   s.exact_sections = r.boolean("exact_sections", s.exact_sections);
+  s.exact_distances = r.boolean("exact_distances", s.exact_distances);
   return s;
 }
 

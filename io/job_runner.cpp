@@ -359,9 +359,9 @@ std::shared_ptr<const JobCache::Impl::Grid> grid_from_file_or_built(
   std::filesystem::path file;
   if (!c.grid_dir.empty()) {
     // The file name: two 64-bit hashes of the key and of the file format and OpenVDB version.
-    const std::string k = "vgrade-grid-file-1|" + fields::openvdb_version() + "|" + key;
+    const std::string k = "vgrade-grid-file-2|" + fields::openvdb_version() + "|" + key;
     file = c.grid_dir / (hex64(fnv1a64(k)) + hex64(fnv1a64(k, kSecondSeed)) + ".vgrid");
-    if (auto loaded = fields::read_sdf_file(file, &g.report)) {
+    if (auto loaded = fields::read_sdf_file(file, &g.report, &mesh)) {
       g.grid = *loaded;
       count(&JobCache::Stats::grid_file_reads);
       return std::make_shared<const JobCache::Impl::Grid>(std::move(g));
@@ -393,6 +393,7 @@ std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
   key_num(k, job.sdf.exterior_band_voxels);
   key_num(k, job.sdf.interior_band_voxels);
   k += job.sdf.fill_interior ? '1' : '0';
+  k += job.sdf.exact_distances ? '1' : '0';
   for (const auto& [name, v] : job.sdf.mesh_voxel_mm) {
     key_str(k, name);
     key_num(k, v);
@@ -464,6 +465,7 @@ std::string grid_key(const TriangleMesh& mesh, const fields::SdfSettings& st,
   key_num(k, st.exterior_band_voxels);
   key_num(k, st.interior_band_voxels);
   k += st.fill_interior ? '1' : '0';
+  k += st.exact_distances ? '1' : '0';
   return k;
 }
 

@@ -8,6 +8,7 @@
 
 #include <openvdb/openvdb.h>
 #include <openvdb/io/File.h>
+#include <openvdb/math/Proximity.h>
 
 #include "core/error.hpp"
 #include "fields/sdf_grid.hpp"
@@ -302,8 +303,13 @@ TEST_CASE("a grid file reads back the same grid and report; a bad file is no gri
     const auto path = dir / (open ? "open.vgrid" : "closed.vgrid");
     write_sdf_file(grid, built, path);
     SdfBuildReport read;
-    const std::optional<SdfGrid> again = read_sdf_file(path, &read);
+    // The nearest triangles index the mesh: without it, or with another, the file is no grid.
+    CHECK_FALSE(read_sdf_file(path, &read));
+    const TriangleMesh other = test::make_box({0, 0, 0}, {1, 1, 1});
+    if (open) CHECK_FALSE(read_sdf_file(path, &read, &other));
+    const std::optional<SdfGrid> again = read_sdf_file(path, &read, &mesh);
     REQUIRE(again);
+    CHECK(again->has_nearest_triangles());
     CHECK(again->name() == "box");
     CHECK(again->voxel_mm() == grid.voxel_mm());
     CHECK(again->active_voxels() == grid.active_voxels());
@@ -320,9 +326,11 @@ TEST_CASE("a grid file reads back the same grid and report; a bad file is no gri
     // Bit for bit: every sample the same.
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(-1.0, 7.0);
+    auto a = again->accessor(), b = grid.accessor();
     for (int i = 0; i < 2000; ++i) {
       const Vec3 p{u(rng), u(rng) * 0.7, u(rng) * 0.5};
       REQUIRE(again->sample(p) == grid.sample(p));
+      REQUIRE(a.distance(p) == b.distance(p));
     }
   }
   // Missing, truncated or foreign files are no grid, never an error.
@@ -355,4 +363,64 @@ TEST_CASE("a grid file reads back the same grid and report; a bad file is no gri
   SdfBuildReport rep;
   const SdfGrid g = build_sdf(test::make_box({0, 0, 0}, {1, 1, 1}), SdfSettings{}, "b", &rep);
   CHECK_THROWS_AS(write_sdf_file(g, rep, dir / "no-such-folder" / "g.vgrid"), InputError);
+}
+
+TEST_CASE("distances from the nearest triangles are exact where trilinear ones are not",
+          "[fields][sdf][benchy]") {
+  const TriangleMesh benchy = test::load_binary_stl(test::model_path("benchy_80k.stl").string());
+  SdfSettings st;
+  st.voxel_mm = 0.4;
+  st.interior_band_voxels = 6;  // a 2 mm ramp's band
+  const SdfGrid g = build_sdf(benchy, st, "benchy");
+  REQUIRE(g.has_nearest_triangles());
+  SdfSettings tri = st;
+  tri.exact_distances = false;
+  const SdfGrid t = build_sdf(benchy, tri, "benchy");
+  CHECK_FALSE(t.has_nearest_triangles());
+
+  // Points up to 1.6 mm off random surface points, against the distance to every triangle.
+  std::mt19937 rng(1215);
+  std::uniform_int_distribution<std::size_t> face(0, benchy.faces.size() - 1);
+  std::uniform_real_distribution<double> u(0.0, 1.0), off(-1.6, 1.6);
+  auto ga = g.accessor(), ta = t.accessor();
+  int n = 0, exact = 0, close = 0, trilinear_off = 0;
+  double worst = 0.0;
+  for (int i = 0; i < 300; ++i) {
+    const auto& f = benchy.faces[face(rng)];
+    const Vec3 a = benchy.vertices[f[0]], b = benchy.vertices[f[1]], c = benchy.vertices[f[2]];
+    double s = u(rng), r = u(rng);
+    if (s + r > 1.0) s = 1.0 - s, r = 1.0 - r;
+    const Vec3 nrm = normalized(cross(b - a, c - a));
+    const Vec3 p = a + (b - a) * s + (c - a) * r + nrm * off(rng);
+    double best = INFINITY;
+    for (const auto& q : benchy.faces) {
+      openvdb::Vec3d uvw;
+      const auto V = [&](std::uint32_t k) {
+        const Vec3 v = benchy.vertices[k];
+        return openvdb::Vec3d(v.x, v.y, v.z);
+      };
+      const openvdb::Vec3d pp(p.x, p.y, p.z);
+      const openvdb::Vec3d cp =
+          openvdb::math::closestPointOnTriangleToPoint(V(q[0]), V(q[1]), V(q[2]), pp, uvw);
+      best = std::min(best, (cp - pp).length());
+    }
+    if (best > 2.0 - 2 * st.voxel_mm || best > 1.2 - st.voxel_mm) continue;  // inside both bands
+    const double d = ga.distance(p), dt = ta.distance(p);
+    CHECK(dt == ta.sample(p));  // without nearest triangles, distance is trilinear
+    if (std::fabs(d) < 0.05) continue;  // the sign right at the surface is the grid's
+    ++n;
+    CHECK((d < 0) == (ga.sample(p) < 0));
+    const double e = std::fabs(std::fabs(d) - best);
+    worst = std::max(worst, e);
+    if (e <= 1e-6) ++exact;
+    if (e <= 0.01) ++close;
+    if (std::fabs(std::fabs(dt) - best) > 0.05) ++trilinear_off;
+  }
+  INFO("points " << n << ", exact " << exact << ", within 0.01 mm " << close
+                 << ", trilinear over 0.05 mm off " << trilinear_off << ", worst " << worst);
+  REQUIRE(n > 150);
+  CHECK(exact >= n * 9 / 10);    // 162 of 171 when written
+  CHECK(close >= n * 98 / 100);  // 170 of 171
+  CHECK(worst <= 0.05);
+  CHECK(trilinear_off >= n / 20);  // what the nearest triangles mend (about 11 %)
 }
