@@ -55,19 +55,26 @@ vgrade::io::Job benchy_leaf_and_ramp() {
   return job;
 }
 
-/// The same with the hull's grid at 0.4 mm: faster, not free. Against the 0.1 mm grid the power
-/// differs by more than twice the 10 W tolerance on 3.7 % of the path (worst 128 W, at
-/// Benchy's sharp edges, where trilinear distance is least exact).
+/// The same with the hull's grid at 0.8 mm and exact distances (the default): each sample takes
+/// the distance to the mesh triangles nearest it. Against exact distances on a 0.1 mm grid the
+/// power differs by more than twice the 10 W tolerance on 0.07 % of the path (worst 53 W).
 vgrade::io::Job benchy_leaf_and_coarse_ramp() {
   vgrade::io::Job job = benchy_leaf_and_ramp();
-  job.sdf.mesh_voxel_mm[job.build_part().name] = 0.4;
+  job.sdf.mesh_voxel_mm[job.build_part().name] = 0.8;
+  return job;
+}
+
+/// The trilinear baseline of the same accuracy: a 0.1 mm grid read between voxel centres
+/// (0.004 % of the path over 20 W off; at 0.4 mm trilinear it is 3.5 %, worst 49 W).
+vgrade::io::Job benchy_leaf_and_trilinear_ramp() {
+  vgrade::io::Job job = benchy_leaf_and_ramp();
+  job.sdf.exact_distances = false;
   return job;
 }
 
 /// Benchy with the leaf plus a power halo ramped with distance from the leaf (1200 W on its
-/// surface to nominal 1000 W 2 mm away; no contribution further out), the leaf's grid at
-/// 0.2 mm. Against a 0.1 mm grid the halo's power differs by more than twice its 10 W
-/// tolerance on 6 % of its 2.5 m (15 % at 0.4 mm).
+/// surface to nominal 1000 W 2 mm away; no contribution further out, none inside the leaf's
+/// exact section), the leaf's grid at 0.4 mm with exact distances.
 vgrade::io::Job benchy_leaf_and_halo() {
   vgrade::io::Job job = load("emboss-benchy");
   vgrade::fields::ChannelSpec power;
@@ -84,7 +91,7 @@ vgrade::io::Job benchy_leaf_and_halo() {
   ramp.clamp = false;
   power.fields.push_back({"leaf halo", ramp});
   job.channels.push_back(power);
-  job.sdf.mesh_voxel_mm["leaf"] = 0.2;
+  job.sdf.mesh_voxel_mm["leaf"] = 0.4;
   return job;
 }
 
@@ -120,7 +127,10 @@ void BM_BenchyLeafRamp(benchmark::State& s) {
   run_job(s, benchy_leaf_and_ramp(), "benchy_leaf_ramp");
 }
 void BM_BenchyLeafCoarseRamp(benchmark::State& s) {
-  run_job(s, benchy_leaf_and_coarse_ramp(), "benchy_leaf_ramp_hull0.4");
+  run_job(s, benchy_leaf_and_coarse_ramp(), "benchy_leaf_ramp_hull0.8");
+}
+void BM_BenchyLeafTrilinearRamp(benchmark::State& s) {
+  run_job(s, benchy_leaf_and_trilinear_ramp(), "benchy_leaf_ramp_hull0.1_trilinear");
 }
 void BM_BenchyLeaf(benchmark::State& s) { run_job(s, load("emboss-benchy"), "benchy_leaf"); }
 void BM_BenchyLeafHalo(benchmark::State& s) {
@@ -133,8 +143,9 @@ BENCHMARK(BM_WallLeafGrid)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTim
 BENCHMARK(BM_BenchyPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeafHalo)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
-BENCHMARK(BM_BenchyLeafRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_BenchyLeafRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK(BM_BenchyLeafCoarseRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_BenchyLeafTrilinearRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
 
@@ -151,7 +162,8 @@ int main(int argc, char** argv) {
   ratio("benchy_leaf", "benchy_plain");
   ratio("benchy_leaf_halo", "benchy_plain");
   ratio("benchy_leaf_ramp", "benchy_plain");
-  ratio("benchy_leaf_ramp_hull0.4", "benchy_plain");
+  ratio("benchy_leaf_ramp_hull0.8", "benchy_plain");
+  ratio("benchy_leaf_ramp_hull0.1_trilinear", "benchy_plain");
   benchmark::Shutdown();
   return 0;
 }

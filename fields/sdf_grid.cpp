@@ -514,6 +514,7 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
                         nearest, &mesh);
   report.active_voxels = impl->active_voxels;
   report.memory_bytes = impl->memory_bytes;
+  report.exact_distances = impl->nearest != nullptr;
   report.build_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (report_out) *report_out = std::move(report);
@@ -666,6 +667,7 @@ std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuild
                           r.interior_band_mm, nearest, mesh);
     r.active_voxels = impl->active_voxels;
     r.memory_bytes = impl->memory_bytes;
+    r.exact_distances = impl->nearest != nullptr;
     if (report) *report = std::move(r);
     return SdfGrid(std::move(impl));
   } catch (...) {

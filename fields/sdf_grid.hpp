@@ -57,6 +57,7 @@ struct SdfBuildReport {
   double exterior_band_mm = 0.0;  ///< |d| clamp outside
   double interior_band_mm = 0.0;  ///< |d| clamp inside (large when the interior is filled)
   bool interior_filled = false;
+  bool exact_distances = false;  ///< the grid keeps each voxel's nearest triangle
   std::uint64_t estimated_voxels = 0;
   std::uint64_t active_voxels = 0;
   std::uint64_t memory_bytes = 0;

@@ -125,7 +125,8 @@ std::string run_report_json(const RunReportInput& in) {
                        {"exterior_band_mm", r6(g.exterior_band_mm)},
                        {"interior_band_mm", r6(g.interior_band_mm)},
                        {"active_voxels", g.active_voxels},
-                       {"sign", g.sign == fields::SignMethod::FloodFill ? "flood-fill" : "ray-vote"}});
+                       {"sign", g.sign == fields::SignMethod::FloodFill ? "flood-fill" : "ray-vote"},
+                       {"distances", g.exact_distances ? "nearest-triangle" : "trilinear"}});
     for (const fields::SectionReport& s : in.fields->sections)
       sections.push_back({{"part", s.mesh}, {"layers", s.layers}, {"edges", s.edges}});
     j["fields"] = {{"grids", grids}, {"exact_sections", sections}};

@@ -171,6 +171,7 @@ TEST_CASE("a halo ramp around a sectioned child jumps exactly on the child's sec
   const io::JobResult r = io::compute_job(job);
   REQUIRE(r.fields);
   CHECK(r.fields->sdf_names() == std::vector<std::string>{"leaf"});  // the halo's grid only
+  CHECK(r.fields->report().sdfs.at(0).exact_distances);  // the default: nearest triangles
   const std::size_t leaf_index = static_cast<std::size_t>(job.find_part("leaf"));
   const LayerStack leaf = slice_mesh_at_layers(r.parts[leaf_index].mesh, r.stack);
   const auto esp = static_cast<std::size_t>(r.graded.channels.index_of("esp"));
