@@ -789,14 +789,17 @@ std::vector<std::string> parts_for_sections(
     const std::map<std::string, const TriangleMesh*>& meshes, const SdfSettings& settings,
     const std::string& build_part_name) {
   if (!settings.exact_sections) return {};
+  // Regions without a blend on any part; ramps and blends (which only take the sign) on
+  // children and settings parts: toolpaths lie inside the build part anyway.
   std::set<std::string> names;
   for (const ChannelSpec& ch : channels)
     for (const FieldSpec& f : ch.fields) {
-      if (const auto* r = std::get_if<RegionField>(&f.kind)) names.insert(r->mesh);
-      if (const auto* r = std::get_if<RampField>(&f.kind); r && !r->mesh.empty())
-        names.insert(r->mesh);
+      if (const auto* r = std::get_if<RegionField>(&f.kind)) {
+        if (r->blend_mm == 0.0 || r->mesh != build_part_name) names.insert(r->mesh);
+      } else if (const auto* m = std::get_if<RampField>(&f.kind)) {
+        if (!m->mesh.empty() && m->mesh != build_part_name) names.insert(m->mesh);
+      }
     }
-  names.erase(build_part_name);
   std::vector<std::string> out;
   for (const std::string& n : names) {
     const auto it = meshes.find(n);

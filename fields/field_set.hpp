@@ -102,8 +102,8 @@ struct FieldSetReport {
   std::vector<std::string> warnings;      ///< user-facing
 };
 
-/// The parts exact sections would serve: those a region or a ramp refers to, other than the
-/// build part, whose mesh is closed (an open mesh's sign comes from the grid's ray vote
+/// The parts exact sections would serve: those a region without a blend refers to, and those
+/// other than the build part a ramp or a blended region refers to, whose mesh is closed (an open mesh's sign comes from the grid's ray vote
 /// instead). A region without a blend is then evaluated from them alone; a ramp or a blended
 /// region still reads the grid's distance but takes its sign from the section. Sorted; none
 /// when settings.exact_sections is off.

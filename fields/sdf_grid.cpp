@@ -35,6 +35,13 @@ void ensure_openvdb_initialized() {
   (void)done;
 }
 
+// A fingerprint of a mesh's vertices and faces, so a grid file's nearest triangles are read
+// back only with the mesh they index.
+std::uint64_t mesh_fingerprint(const TriangleMesh& mesh) {
+  std::uint64_t h = fnv1a64_bytes(mesh.vertices.data(), mesh.vertices.size() * sizeof(Vec3));
+  return fnv1a64_bytes(mesh.faces.data(), mesh.faces.size() * sizeof(mesh.faces.front()), h);
+}
+
 std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std::string& name,
                                          double h, double exterior_mm, double interior_mm,
                                          openvdb::Int32Grid::Ptr nearest = nullptr,
@@ -48,6 +55,11 @@ std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std
   impl->active_voxels = impl->grid->activeVoxelCount();
   impl->memory_bytes = impl->grid->memUsage();
   if (nearest && mesh) {
+    for (const auto& f : mesh->faces)
+      for (auto v : f)
+        if (v >= mesh->vertices.size())
+          throw InputError("", name, "face refers to vertex " + std::to_string(v) + " of " +
+                                         std::to_string(mesh->vertices.size()));
     impl->nearest = std::move(nearest);
     impl->triangles.reserve(mesh->faces.size());
     const double s = 1.0 / h;
@@ -59,29 +71,22 @@ std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std
       }
       impl->triangles.push_back(t);
     }
-    // Per vertex its triangles, then per triangle the union over its corners.
-    std::vector<std::uint32_t> vstart(mesh->vertices.size() + 1, 0), vtri(3 * mesh->faces.size());
+    // Per vertex its triangles (3 entries per triangle in all, whatever the valences).
+    impl->corners = mesh->faces;
+    impl->mesh_fingerprint = mesh_fingerprint(*mesh);
+    auto& start = impl->vertex_start;
+    start.assign(mesh->vertices.size() + 1, 0);
     for (const auto& f : mesh->faces)
-      for (auto v : f) ++vstart[v + 1];
-    for (std::size_t v = 0; v < mesh->vertices.size(); ++v) vstart[v + 1] += vstart[v];
-    std::vector<std::uint32_t> fill(vstart.begin(), vstart.end() - 1);
-    for (std::uint32_t t = 0; t < mesh->faces.size(); ++t)
-      for (auto v : mesh->faces[t]) vtri[fill[v]++] = t;
-    impl->around_start.assign(1, 0);
-    for (std::uint32_t t = 0; t < mesh->faces.size(); ++t) {
-      const std::size_t begin = impl->around.size();
-      for (auto v : mesh->faces[t])
-        for (std::uint32_t k = vstart[v]; k < vstart[v + 1]; ++k)
-          if (vtri[k] != t) impl->around.push_back(vtri[k]);
-      std::sort(impl->around.begin() + static_cast<std::ptrdiff_t>(begin), impl->around.end());
-      impl->around.erase(std::unique(impl->around.begin() + static_cast<std::ptrdiff_t>(begin),
-                                     impl->around.end()),
-                         impl->around.end());
-      impl->around_start.push_back(static_cast<std::uint32_t>(impl->around.size()));
-    }
+      for (auto v : f) ++start[v + 1];
+    for (std::size_t v = 0; v < mesh->vertices.size(); ++v) start[v + 1] += start[v];
+    impl->vertex_triangles.resize(3 * mesh->faces.size());
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t t = 0; t < mesh->faces.size(); ++t)
+      for (auto v : mesh->faces[t]) impl->vertex_triangles[fill[v]++] = static_cast<std::uint32_t>(t);
     impl->memory_bytes += impl->nearest->memUsage() +
-                          impl->triangles.size() * sizeof(impl->triangles.front()) +
-                          (impl->around.size() + impl->around_start.size()) * 4;
+                          impl->triangles.size() * (sizeof(impl->triangles.front()) +
+                                                    sizeof(impl->corners.front()) + 12) +
+                          impl->vertex_start.size() * 4;
   }
   const openvdb::CoordBBox ab = impl->grid->evalActiveVoxelBoundingBox();
   if (!ab.empty()) {
@@ -324,9 +329,9 @@ double SdfGrid::Accessor::distance(Vec3 p) {
   const openvdb::Vec3d q(p.x * s, p.y * s, p.z * s);
   const double phi = st.reader.sample(q[0], q[1], q[2]);
   if (!st.nearest) return phi;
-  // The nearest triangles of the 8 voxel centres around q: the true nearest triangle of q is
-  // one of them except near a medial surface met between voxels, where the distance is still
-  // within the trilinear reading's error.
+  // The nearest triangles of the 8 voxel centres around q: usually q's own nearest is one of
+  // them or around one of them (the walk below). The result is never below the true distance,
+  // and at most the distance to a corner's nearest triangle, d(corner) + |q − corner|.
   const openvdb::Coord c0 = openvdb::Coord::floor(q);
   std::array<openvdb::Int32, 8> ids{};
   std::size_t n = 0;
@@ -355,16 +360,20 @@ double SdfGrid::Accessor::distance(Vec3 p) {
     const double d2 = dist2(id, inside);
     if (d2 < best || (d2 == best && id < best_id)) best = d2, best_id = id, interior = inside;
   }
+  if (!std::isfinite(best)) return phi;  // degenerate candidates only
   // Walk to a nearer triangle around the best one's corners while there is one (the voxel
   // centres' nearest triangles can miss q's own by a few triangles on a fine mesh).
+  const Impl& im = *st.impl;
   for (int step = 0; step < 16 && !interior; ++step) {
     const std::uint32_t from = best_id;
-    for (std::uint32_t k = st.impl->around_start[from]; k < st.impl->around_start[from + 1]; ++k) {
-      const std::uint32_t id = st.impl->around[k];
-      bool inside = false;
-      const double d2 = dist2(id, inside);
-      if (d2 < best || (d2 == best && id < best_id)) best = d2, best_id = id, interior = inside;
-    }
+    for (const std::uint32_t v : im.corners[from])
+      for (std::uint32_t k = im.vertex_start[v]; k < im.vertex_start[v + 1]; ++k) {
+        const std::uint32_t id = im.vertex_triangles[k];
+        if (id == from) continue;
+        bool inside = false;
+        const double d2 = dist2(id, inside);
+        if (d2 < best || (d2 == best && id < best_id)) best = d2, best_id = id, interior = inside;
+      }
     if (best_id == from) break;
   }
   const double d = std::sqrt(best) * st.voxel;
@@ -424,13 +433,18 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
   const VoxelEstimate est = estimate_sdf_cost(area, box, settings.voxel_mm, closed ? ext_vox : int_vox,
                                               int_vox, fill);
   report.estimated_voxels = est.voxels;
-  if (est.voxels > budget.max_voxels || est.bytes > budget.max_bytes) {
+  // Nearest triangles: an Int32 per voxel (OpenVDB's index grid, about as many voxels as the
+  // band) and per triangle its corners in double precision, indices and vertex lists.
+  const std::uint64_t bytes =
+      settings.exact_distances ? 2 * est.bytes + 100 * static_cast<std::uint64_t>(mesh.faces.size())
+                               : est.bytes;
+  if (est.voxels > budget.max_voxels || bytes > budget.max_bytes) {
     const double fit = voxel_size_that_fits(area, box, closed ? ext_vox : int_vox, int_vox, fill,
                                             budget.max_voxels);
     throw InputError("", name,
                      "SDF of mesh '" + name + "' at voxel_mm " + std::to_string(settings.voxel_mm) +
                          " needs about " + std::to_string(est.voxels) + " voxels (" +
-                         std::to_string(est.bytes >> 20) + " MiB), over the budget of " +
+                         std::to_string(bytes >> 20) + " MiB), over the budget of " +
                          std::to_string(budget.max_voxels) + " voxels; try voxel_mm " +
                          std::to_string(fit) + " or larger");
   }
@@ -565,6 +579,8 @@ void write_sdf_file(const SdfGrid& grid, const SdfBuildReport& report,
     nearest->setName("nearest_triangle");
     nearest->insertMeta("vgrade_triangles", openvdb::Int64Metadata(static_cast<openvdb::Int64>(
                                                 grid.impl().triangles.size())));
+    nearest->insertMeta("vgrade_mesh_fingerprint",
+                        openvdb::StringMetadata(hex64(grid.impl().mesh_fingerprint)));
     grids.push_back(nearest);
   }
   std::ostringstream payload_stream(std::ios::binary);
@@ -630,7 +646,9 @@ std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuild
       nearest = openvdb::gridPtrCast<openvdb::Int32Grid>(grids->back());
       if (!nearest || !mesh ||
           nearest->metaValue<openvdb::Int64>("vgrade_triangles") !=
-              static_cast<openvdb::Int64>(mesh->faces.size()))
+              static_cast<openvdb::Int64>(mesh->faces.size()) ||
+          nearest->metaValue<std::string>("vgrade_mesh_fingerprint") !=
+              hex64(mesh_fingerprint(*mesh)))
         return std::nullopt;
     }
     SdfBuildReport r;

@@ -28,9 +28,11 @@ struct SdfGrid::Impl {
   /// (double precision, from the mesh itself). Null / empty: trilinear only.
   openvdb::Int32Grid::Ptr nearest;
   std::vector<std::array<openvdb::Vec3d, 3>> triangles;
-  /// Triangles around each triangle's corners (CSR: around_start per triangle), for the walk
-  /// from the best candidate to the nearest triangle.
-  std::vector<std::uint32_t> around_start, around;
+  std::vector<std::array<std::uint32_t, 3>> corners;  ///< the triangles' vertex indices
+  /// Triangles around each vertex (CSR: vertex_start per vertex, 3 entries per triangle in
+  /// all), for the walk from the best candidate to the nearest triangle.
+  std::vector<std::uint32_t> vertex_start, vertex_triangles;
+  std::uint64_t mesh_fingerprint = 0;  ///< of the mesh the triangles come from
 };
 
 /// Trilinear reads in index space with a cached leaf: when the 2×2×2 stencil lies inside one

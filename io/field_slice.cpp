@@ -142,7 +142,7 @@ FieldSlice slice_fields(const Job& job, const FieldSliceOptions& options) {
     for (std::size_t k = 0; k < sdf_parts.size(); ++k) {
       const auto it = built.extra.find(sdf_parts[k]);
       if (it != built.extra.end())
-        it->second.sample(row, out);
+        it->second.accessor().distance(row, out);  // as the field set reads its own grids
       else
         built.set.sample_sdf(sdf_parts[k], row, out, sampler);
       std::copy(out.begin(), out.end(), s.values[channels + k].begin() + base);

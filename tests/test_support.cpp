@@ -165,4 +165,20 @@ double mesh_volume(const TriangleMesh& mesh) {
   return v6 / 6.0;
 }
 
+fields::ChannelSpec halo_channel(const std::string& mesh, bool clamp) {
+  fields::ChannelSpec ch;
+  ch.name = "power_w";
+  ch.nominal = 1000.0;
+  ch.tolerance = 10.0;
+  fields::RampField r;
+  r.mesh = mesh;
+  r.d_from_mm = 0.0;
+  r.d_to_mm = 2.0;
+  r.value_from = 1200.0;
+  r.value_to = 1000.0;
+  r.clamp = clamp;
+  ch.fields.push_back({"halo", r});
+  return ch;
+}
+
 }  // namespace vgrade::test

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/mesh.hpp"
+#include "fields/field_spec.hpp"
 
 namespace vgrade::test {
 
@@ -45,5 +46,10 @@ Polygon rect(double x0, double y0, double x1, double y1);
 Polygon reversed(Polygon ring);
 /// Exact volume of the polyhedral mesh (divergence theorem), mm³.
 double mesh_volume(const TriangleMesh& mesh);
+
+/// A `power_w` channel (nominal 1000 W, tolerance 10 W) with one ramp named "halo" on part
+/// `mesh`: 1200 W on its surface falling to 1000 W 2 mm out; with clamp off nothing beyond
+/// that and nothing inside.
+fields::ChannelSpec halo_channel(const std::string& mesh, bool clamp = false);
 
 }  // namespace vgrade::test

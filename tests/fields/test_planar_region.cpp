@@ -200,7 +200,9 @@ TEST_CASE("a region without a blend is evaluated from exact sections, with no gr
   CHECK(parts_for_sections({cube_channel(0.0)}, meshes) == std::vector<std::string>{"cube"});
   // A blend reads the grid's distance, signed by the section; the build part gets none.
   CHECK(parts_for_sections({cube_channel(0.5)}, meshes) == std::vector<std::string>{"cube"});
-  CHECK(parts_for_sections({cube_channel(0.0)}, meshes, {}, "cube").empty());
+  CHECK(parts_for_sections({cube_channel(0.0)}, meshes, {}, "cube") ==
+        std::vector<std::string>{"cube"});
+  CHECK(parts_for_sections({cube_channel(0.5)}, meshes, {}, "cube").empty());
 
   const PlanarSections sections = cube_sections();
   FieldSetOptions options;
@@ -265,20 +267,7 @@ TEST_CASE("a ramp on a sectioned part takes its sign from the section and jumps 
     sections.plane_z.push_back(z);
     sections.parts["cube"].push_back({{{{0, 0}, {8.3, 0}, {8.3, 8}, {0, 8}}, {}}});
   }
-  auto halo = [](bool clamp) {
-    ChannelSpec ch;
-    ch.name = "power_w";
-    ch.nominal = 1000.0;
-    RampField r;
-    r.mesh = "cube";
-    r.d_from_mm = 0.0;
-    r.d_to_mm = 2.0;
-    r.value_from = 1200.0;
-    r.value_to = 1000.0;
-    r.clamp = clamp;
-    ch.fields.push_back({"halo", r});
-    return ch;
-  };
+  const auto halo = [](bool clamp) { return test::halo_channel("cube", clamp); };
   const std::map<std::string, const TriangleMesh*> meshes{{"cube", &cube()}};
   FieldSetOptions options;
   options.sections = &sections;

@@ -305,8 +305,8 @@ TEST_CASE("a grid file reads back the same grid and report; a bad file is no gri
     SdfBuildReport read;
     // The nearest triangles index the mesh: without it, or with another, the file is no grid.
     CHECK_FALSE(read_sdf_file(path, &read));
-    const TriangleMesh other = test::make_box({0, 0, 0}, {1, 1, 1});
-    if (open) CHECK_FALSE(read_sdf_file(path, &read, &other));
+    const TriangleMesh other = test::make_box({0, 0, 0}, {1, 1, 1});  // 12 faces, like mesh
+    CHECK_FALSE(read_sdf_file(path, &read, &other));
     const std::optional<SdfGrid> again = read_sdf_file(path, &read, &mesh);
     REQUIRE(again);
     CHECK(again->has_nearest_triangles());

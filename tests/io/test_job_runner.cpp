@@ -154,19 +154,7 @@ TEST_CASE("a halo ramp around a sectioned child jumps exactly on the child's sec
   // its distance comes from the leaf's grid, its sign from the leaf's exact sections, so it
   // jumps exactly where the ESP region does.
   io::Job job = wall_job(0.0);
-  fields::ChannelSpec power;
-  power.name = "power_w";
-  power.nominal = 1000;
-  power.tolerance = 10;
-  fields::RampField halo;
-  halo.mesh = "leaf";
-  halo.d_from_mm = 0.0;
-  halo.d_to_mm = 2.0;
-  halo.value_from = 1200;
-  halo.value_to = 1000;
-  halo.clamp = false;
-  power.fields.push_back({"halo", halo});
-  job.channels.push_back(power);
+  job.channels.push_back(test::halo_channel("leaf"));
   job.sdf.voxel_mm = 0.25;
   const io::JobResult r = io::compute_job(job);
   REQUIRE(r.fields);
