@@ -132,6 +132,20 @@ void BM_SdfSampleCached(benchmark::State& state) {
 }
 BENCHMARK(BM_SdfSampleCached)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
+/// The exact reading (nearest triangles) on the same grid and points, against BM_SdfSampleCached.
+void BM_SdfDistanceExact(benchmark::State& state) {
+  const SdfGrid& g = benchy_sdf();
+  const auto& pts = state.range(0) ? walk_points() : scattered_points();
+  std::vector<double> out(pts.size());
+  for (auto _ : state) {
+    SdfGrid::Accessor acc(g);
+    acc.distance(pts, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(pts.size()));
+}
+BENCHMARK(BM_SdfDistanceExact)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
 void BM_SdfSampleUncached(benchmark::State& state) {
   const SdfGrid& g = benchy_sdf();
   const auto& pts = state.range(0) ? walk_points() : scattered_points();
