@@ -211,13 +211,11 @@ class PathGrader {
     sampler_.sample(c, jump_points_, layer_, jump_values_);
     stats_.samples += jump_points_.size();
     // A sample between a jump's pair would split it off-centre: drop it, so the piece
-    // boundary (the pair's midpoint) is the jump itself.
-    jump_centres_.assign(jumps_.begin(), jumps_.end());
-    std::sort(jump_centres_.begin(), jump_centres_.end());
+    // boundary (the pair's midpoint) is the jump itself (jumps_ is sorted).
     const auto inside_pair = [&](double q) {
-      const auto it = std::lower_bound(jump_centres_.begin(), jump_centres_.end(), q);
-      return (it != jump_centres_.end() && *it - q < half) ||
-             (it != jump_centres_.begin() && q - *std::prev(it) < half);
+      const auto it = std::lower_bound(jumps_.begin(), jumps_.end(), q);
+      return (it != jumps_.end() && *it - q < half) ||
+             (it != jumps_.begin() && q - *std::prev(it) < half);
     };
     refined_.clear();
     refined_.reserve(w.samples.size() + jump_s_.size());
@@ -570,7 +568,7 @@ class PathGrader {
   std::vector<double> values_;
   std::vector<Sample> refined_;
   std::vector<double> breaks_;
-  std::vector<double> jumps_, jump_t_, jump_s_, jump_values_, jump_centres_;
+  std::vector<double> jumps_, jump_t_, jump_s_, jump_values_;
   std::vector<Vec3> jump_points_;
 };
 

@@ -650,6 +650,9 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
   field_parts.resize(channels.size());
   expr_parts.resize(channels.size());
 
+  const auto has_sections = [&options](const std::string& part) {
+    return options.sections && options.sections->parts.count(part) > 0;
+  };
   std::set<std::string> channel_names;
   for (std::size_t c = 0; c < channels.size(); ++c) {
     const ChannelSpec& ch = channels[c];
@@ -672,17 +675,13 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
               if (!(spec.blend_mm >= 0.0))
                 throw InputError("", path + ".blend_mm", "must be >= 0");
               const TriangleMesh* m = find_mesh(meshes, spec.mesh, path + ".mesh");
-              const bool sectioned = spec.blend_mm == 0.0 && options.sections &&
-                                     options.sections->parts.count(spec.mesh) > 0;
+              const bool sectioned = spec.blend_mm == 0.0 && has_sections(spec.mesh);
               if (!sectioned)
                 need_distance(needs, spec.mesh, m, -0.5 * spec.blend_mm, 0.5 * spec.blend_mm);
               field_parts[c][i] = spec.mesh;
               // Markers, resolved to indices once sections exist.
               f.section = sectioned ? 0 : -1;
-              f.sign_section =
-                  !sectioned && options.sections && options.sections->parts.count(spec.mesh) > 0
-                      ? 0
-                      : -1;
+              f.sign_section = !sectioned && has_sections(spec.mesh) ? 0 : -1;
             } else if constexpr (std::is_same_v<T, RampField>) {
               f.kind = Kind::Ramp;
               f.ramp = spec;
@@ -691,8 +690,7 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
               need_distance(needs, part, m, std::min(spec.d_from_mm, spec.d_to_mm),
                             std::max(spec.d_from_mm, spec.d_to_mm));
               field_parts[c][i] = part;
-              f.sign_section =
-                  options.sections && options.sections->parts.count(part) > 0 ? 0 : -1;
+              f.sign_section = has_sections(part) ? 0 : -1;
             } else if constexpr (std::is_same_v<T, ExpressionField>) {
               f.kind = Kind::Expression;
               f.expression = static_cast<int>(im->expressions.size());

@@ -35,6 +35,15 @@ void ensure_openvdb_initialized() {
   (void)done;
 }
 
+// Every face's vertex indices in range (a grid's nearest triangles index them directly).
+void check_faces(const TriangleMesh& mesh, const std::string& name) {
+  for (const auto& f : mesh.faces)
+    for (auto v : f)
+      if (v >= mesh.vertices.size())
+        throw InputError("", name, "face refers to vertex " + std::to_string(v) + " of " +
+                                       std::to_string(mesh.vertices.size()));
+}
+
 // A fingerprint of a mesh's vertices and faces, so a grid file's nearest triangles are read
 // back only with the mesh they index.
 std::uint64_t mesh_fingerprint(const TriangleMesh& mesh) {
@@ -54,12 +63,7 @@ std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std
   impl->interior_band_mm = interior_mm;
   impl->active_voxels = impl->grid->activeVoxelCount();
   impl->memory_bytes = impl->grid->memUsage();
-  if (nearest && mesh) {
-    for (const auto& f : mesh->faces)
-      for (auto v : f)
-        if (v >= mesh->vertices.size())
-          throw InputError("", name, "face refers to vertex " + std::to_string(v) + " of " +
-                                         std::to_string(mesh->vertices.size()));
+  if (nearest && mesh) {  // the mesh's faces are checked (check_faces)
     impl->nearest = std::move(nearest);
     impl->triangles.reserve(mesh->faces.size());
     const double s = 1.0 / h;
@@ -329,13 +333,14 @@ double SdfGrid::Accessor::distance(Vec3 p) {
   const openvdb::Vec3d q(p.x * s, p.y * s, p.z * s);
   const double phi = st.reader.sample(q[0], q[1], q[2]);
   if (!st.nearest) return phi;
+  const Impl& im = *st.impl;
   // The nearest triangles of the 8 voxel centres around q: usually q's own nearest is one of
   // them or around one of them (the walk below). The result is never below the true distance,
   // and at most the distance to a corner's nearest triangle, d(corner) + |q − corner|.
   const openvdb::Coord c0 = openvdb::Coord::floor(q);
   std::array<openvdb::Int32, 8> ids{};
   std::size_t n = 0;
-  const auto count = static_cast<openvdb::Int32>(st.impl->triangles.size());
+  const auto count = static_cast<openvdb::Int32>(im.triangles.size());
   for (int k = 0; k < 8; ++k) {
     const openvdb::Coord c = c0.offsetBy(k >> 2, (k >> 1) & 1, k & 1);
     openvdb::Int32 id = 0;
@@ -344,41 +349,35 @@ double SdfGrid::Accessor::distance(Vec3 p) {
         ids.begin() + static_cast<std::ptrdiff_t>(n))
       ids[n++] = id;
   }
-  bool interior = false;  // the best triangle's nearest point lies inside it, off its edges
-  const auto dist2 = [&](std::uint32_t id, bool& inside) {
-    const auto& t = st.impl->triangles[id];
-    openvdb::Vec3d uvw;
-    const openvdb::Vec3d cp = openvdb::math::closestPointOnTriangleToPoint(t[0], t[1], t[2], q, uvw);
-    inside = uvw[0] > 1e-9 && uvw[1] > 1e-9 && uvw[2] > 1e-9;
-    return (cp - q).lengthSqr();
-  };
+  // The best triangle so far (ties to the lower index), and whether q's nearest point on it
+  // lies inside it, off its edges.
   double best = std::numeric_limits<double>::infinity();
   std::uint32_t best_id = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const auto id = static_cast<std::uint32_t>(ids[k]);
-    bool inside = false;
-    const double d2 = dist2(id, inside);
-    if (d2 < best || (d2 == best && id < best_id)) best = d2, best_id = id, interior = inside;
-  }
+  bool interior = false;
+  const auto consider = [&](std::uint32_t id) {
+    const auto& t = im.triangles[id];
+    openvdb::Vec3d uvw;
+    const openvdb::Vec3d cp = openvdb::math::closestPointOnTriangleToPoint(t[0], t[1], t[2], q, uvw);
+    const double d2 = (cp - q).lengthSqr();
+    if (d2 < best || (d2 == best && id < best_id)) {
+      best = d2;
+      best_id = id;
+      interior = uvw[0] > 1e-9 && uvw[1] > 1e-9 && uvw[2] > 1e-9;
+    }
+  };
+  for (std::size_t k = 0; k < n; ++k) consider(static_cast<std::uint32_t>(ids[k]));
   if (!std::isfinite(best)) return phi;  // degenerate candidates only
   // Walk to a nearer triangle around the best one's corners while there is one (the voxel
   // centres' nearest triangles can miss q's own by a few triangles on a fine mesh).
-  const Impl& im = *st.impl;
   for (int step = 0; step < 16 && !interior; ++step) {
     const std::uint32_t from = best_id;
     for (const std::uint32_t v : im.corners[from])
-      for (std::uint32_t k = im.vertex_start[v]; k < im.vertex_start[v + 1]; ++k) {
-        const std::uint32_t id = im.vertex_triangles[k];
-        if (id == from) continue;
-        bool inside = false;
-        const double d2 = dist2(id, inside);
-        if (d2 < best || (d2 == best && id < best_id)) best = d2, best_id = id, interior = inside;
-      }
+      for (std::uint32_t k = im.vertex_start[v]; k < im.vertex_start[v + 1]; ++k)
+        if (im.vertex_triangles[k] != from) consider(im.vertex_triangles[k]);
     if (best_id == from) break;
   }
   const double d = std::sqrt(best) * st.voxel;
-  return phi < 0.0 ? -std::min(d, st.impl->interior_band_mm)
-                   : std::min(d, st.impl->exterior_band_mm);
+  return phi < 0.0 ? -std::min(d, im.interior_band_mm) : std::min(d, im.exterior_band_mm);
 }
 
 void SdfGrid::Accessor::distance(std::span<const Vec3> pts, std::span<double> out) {
@@ -412,11 +411,7 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
       !std::isfinite(settings.interior_band_voxels))
     throw InputError("", name, "SDF band widths must be at least 1 voxel");
   if (mesh.empty()) throw InputError("", name, "mesh has no triangles; cannot build an SDF");
-  for (const auto& f : mesh.faces)
-    for (auto v : f)
-      if (v >= mesh.vertices.size())
-        throw InputError("", name, "face refers to vertex " + std::to_string(v) + " of " +
-                                       std::to_string(mesh.vertices.size()));
+  check_faces(mesh, name);
 
   report.topology = analyze_topology(mesh);
   const bool closed = report.topology.closed();
@@ -577,8 +572,6 @@ void write_sdf_file(const SdfGrid& grid, const SdfBuildReport& report,
   if (grid.impl().nearest) {
     openvdb::Int32Grid::Ptr nearest = grid.impl().nearest->copy();
     nearest->setName("nearest_triangle");
-    nearest->insertMeta("vgrade_triangles", openvdb::Int64Metadata(static_cast<openvdb::Int64>(
-                                                grid.impl().triangles.size())));
     nearest->insertMeta("vgrade_mesh_fingerprint",
                         openvdb::StringMetadata(hex64(grid.impl().mesh_fingerprint)));
     grids.push_back(nearest);
@@ -645,11 +638,10 @@ std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuild
     if (grids->size() == 2) {
       nearest = openvdb::gridPtrCast<openvdb::Int32Grid>(grids->back());
       if (!nearest || !mesh ||
-          nearest->metaValue<openvdb::Int64>("vgrade_triangles") !=
-              static_cast<openvdb::Int64>(mesh->faces.size()) ||
           nearest->metaValue<std::string>("vgrade_mesh_fingerprint") !=
               hex64(mesh_fingerprint(*mesh)))
         return std::nullopt;
+      check_faces(*mesh, grid->getName());  // throws: caught below, no grid
     }
     SdfBuildReport r;
     r.mesh = grid->metaValue<std::string>("vgrade_mesh");

@@ -156,7 +156,7 @@ void write_sdf_file(const SdfGrid& grid, const SdfBuildReport& report,
 /// Reads what write_sdf_file wrote: the same grid (bit for bit) and report (build_seconds 0).
 /// A grid kept with its nearest triangles needs the mesh it was built from (`mesh`, the same
 /// faces in the same order; the caller's key guarantees that). Any failure (missing,
-/// truncated, spoiled, another format, nearest triangles but no mesh or another face count)
+/// truncated, spoiled, another format, nearest triangles but no mesh or another mesh)
 /// is nullopt, never an error: the caller builds the grid instead. The header is checked
 /// before OpenVDB parses anything.
 std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuildReport* report,

@@ -743,18 +743,24 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
   const Toolpaths& graded = result.graded;
   const ChannelSchema& schema = graded.channels;
   // Render everything in memory first, then write: no partial output on failure. The files are
-  // independent, so they are rendered in parallel, each into its own slot.
+  // independent, so they are rendered in parallel, each into its own slot, the longest first
+  // (an emboss map draws every segment of the part, then the G-code).
   auto t0 = Clock::now();
-  std::vector<std::pair<std::filesystem::path, std::function<std::string()>>> renders;
+  struct Render {
+    std::filesystem::path file;
+    int cost = 0;  // 2 emboss maps, 1 the G-code, 0 the rest
+    std::function<std::string()> bytes;
+  };
+  std::vector<Render> renders;
   const std::string base = job.name.empty() ? "job" : job.name;
   const std::string gcode_name =
       job.output.gcode_file.empty() ? base + ".gcode" : job.output.gcode_file;
-  renders.emplace_back(gcode_name, [&] { return gcode_to_string(graded, job.output.gcode); });
+  renders.push_back({gcode_name, 1, [&] { return gcode_to_string(graded, job.output.gcode); }});
 
   RunReportInput ri{job,         stack,        result.planned,   graded,
                     result.plan, result.grade, summary.warnings, result.graded_channels};
   if (result.fields) ri.fields = &result.fields->report();
-  renders.emplace_back("report.json", [&, ri] { return run_report_json(ri); });
+  renders.push_back({"report.json", 0, [&, ri] { return run_report_json(ri); }});
 
   if (options.previews) {
     // Colour previews by the first graded channel, else by path kind.
@@ -771,57 +777,43 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
       po.channel = colour_channel;
       char name[64];
       std::snprintf(name, sizeof name, "previews/layer_%04zu.png", layer);
-      renders.emplace_back(name, [&graded, layer, po] {
-        return encode_png(render_layer_preview(graded, layer, po).image());
-      });
+      renders.push_back({name, 0, [&graded, layer, po] {
+                           return encode_png(render_layer_preview(graded, layer, po).image());
+                         }});
     }
     if (colour_channel >= 0) {
       // One emboss map per child part (or one along -Y when grading has no child).
+      const auto emboss_map = [&](const std::string& file, Vec3 u, Vec3 v, std::string title) {
+        PreviewOptions po;
+        po.width_px = 1100;
+        po.height_px = 900;
+        po.title = std::move(title);
+        const auto channel = static_cast<std::size_t>(colour_channel);
+        renders.push_back({file, 2, [&graded, channel, u, v, po] {
+                             return encode_png(render_emboss_map(graded, channel, u, v, po).image());
+                           }});
+      };
       bool any = false;
       for (const PlacedPart& p : parts) {
         if (p.role != PartRole::Child) continue;
         any = true;
         const auto [u, v] =
             emboss_axes(p.mesh, build.mesh.bbox(), stack.to_machine.apply_linear({0, 0, 1}));
-        PreviewOptions po;
-        po.width_px = 1100;
-        po.height_px = 900;
-        po.title = "EMBOSS MAP: " + p.name;
-        renders.emplace_back("previews/emboss_map_" + p.name + ".png",
-                             [&graded, colour_channel, u, v, po] {
-                               return encode_png(
-                                   render_emboss_map(graded,
-                                                     static_cast<std::size_t>(colour_channel), u,
-                                                     v, po)
-                                       .image());
-                             });
+        emboss_map("previews/emboss_map_" + p.name + ".png", u, v, "EMBOSS MAP: " + p.name);
       }
-      if (!any) {
-        PreviewOptions po;
-        po.width_px = 1100;
-        po.height_px = 900;
-        renders.emplace_back("previews/emboss_map.png", [&graded, colour_channel, po] {
-          return encode_png(render_emboss_map(graded, static_cast<std::size_t>(colour_channel),
-                                              {1, 0, 0}, {0, 0, 1}, po)
-                                .image());
-        });
-      }
+      if (!any) emboss_map("previews/emboss_map.png", {1, 0, 0}, {0, 0, 1}, "");
     }
   }
 
   std::vector<std::pair<std::filesystem::path, std::string>> files(renders.size());
-  // The emboss maps (every segment of the part) and the G-code take longest: start them first.
   std::vector<std::size_t> order(renders.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  const auto weight = [&](std::size_t i) {
-    const std::string name = renders[i].first.filename().string();
-    return name.rfind("emboss_map", 0) == 0 ? 2 : name == gcode_name ? 1 : 0;
-  };
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return weight(a) > weight(b); });
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return renders[a].cost > renders[b].cost;
+  });
   for_each_index(order.size(), [&](std::size_t k) {
-    const std::size_t i = order[k];
-    files[i] = {renders[i].first, renders[i].second()};
+    const Render& r = renders[order[k]];
+    files[order[k]] = {r.file, r.bytes()};
   });
 
   std::error_code ec;
