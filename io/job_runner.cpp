@@ -381,6 +381,15 @@ std::shared_ptr<const JobCache::Impl::Grid> grid_from_file_or_built(
 }
 
 /// Everything build_field_set depends on, as bytes.
+/// The grid settings a distance grid depends on (shared by both keys below).
+void key_grid_settings(std::string& k, const fields::SdfSettings& st) {
+  key_num(k, st.voxel_mm);
+  key_num(k, st.exterior_band_voxels);
+  key_num(k, st.interior_band_voxels);
+  k += st.fill_interior ? '1' : '0';
+  k += st.exact_distances ? '1' : '0';
+}
+
 std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
                           const std::string& build_name, const fields::PlanarSections& sections) {
   std::string k;
@@ -389,11 +398,7 @@ std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
   for (const auto& [name, layers] : sections.parts) key_str(k, name);
   key_bytes(k, &sections.to_slicing, sizeof sections.to_slicing);
   for (double z : sections.plane_z) key_num(k, z);
-  key_num(k, job.sdf.voxel_mm);
-  key_num(k, job.sdf.exterior_band_voxels);
-  key_num(k, job.sdf.interior_band_voxels);
-  k += job.sdf.fill_interior ? '1' : '0';
-  k += job.sdf.exact_distances ? '1' : '0';
+  key_grid_settings(k, job.sdf);
   for (const auto& [name, v] : job.sdf.mesh_voxel_mm) {
     key_str(k, name);
     key_num(k, v);
@@ -461,11 +466,7 @@ std::string grid_key(const TriangleMesh& mesh, const fields::SdfSettings& st,
   key_mesh(k, name, mesh);
   key_bytes(k, &budget.max_voxels, sizeof budget.max_voxels);
   key_bytes(k, &budget.max_bytes, sizeof budget.max_bytes);
-  key_num(k, st.voxel_mm);
-  key_num(k, st.exterior_band_voxels);
-  key_num(k, st.interior_band_voxels);
-  k += st.fill_interior ? '1' : '0';
-  k += st.exact_distances ? '1' : '0';
+  key_grid_settings(k, st);
   return k;
 }
 
