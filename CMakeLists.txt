@@ -19,6 +19,8 @@ add_subdirectory(core)
 add_subdirectory(fields)
 add_subdirectory(engine)
 add_subdirectory(io)
+add_subdirectory(render)
+add_subdirectory(pipeline)
 add_subdirectory(tools)
 
 if(VGRADE_BUILD_TESTS)

@@ -3,8 +3,7 @@ file(GLOB VGRADE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ben
 foreach(src ${VGRADE_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE vgrade::io vgrade::engine vgrade::fields vgrade::core
-                        benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE vgrade::pipeline benchmark::benchmark)
   vgrade_target_options(${name})
 endforeach()
 
@@ -12,6 +11,6 @@ endforeach()
 # the difference of a graded word between two programs (gcode_compare).
 foreach(name gcode_stats gcode_layers_png gcode_compare)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE vgrade::io vgrade::engine vgrade::core)
+  target_link_libraries(${name} PRIVATE vgrade::io vgrade::render vgrade::engine vgrade::core)
   vgrade_target_options(${name})
 endforeach()

@@ -12,7 +12,7 @@
 #include <map>
 #include <string>
 
-#include "io/batch.hpp"
+#include "pipeline/batch.hpp"
 #include "io/sweep.hpp"
 
 namespace {
@@ -39,16 +39,16 @@ void run(benchmark::State& state, const char* name, bool shared, bool parallel) 
   const fs::path out = fs::temp_directory_path() / ("vgrade_bench_batch_" + std::string(name));
   double total = 0;
   int n = 0;
-  vgrade::io::BatchResult last;
+  vgrade::pipeline::BatchResult last;
   for (auto _ : state) {
     state.PauseTiming();
     fs::remove_all(out);  // no resume: every variant computes
     state.ResumeTiming();
-    vgrade::io::BatchOptions o;
+    vgrade::pipeline::BatchOptions o;
     o.output_dir = out;
     o.use_cache = shared;
     o.parallel = parallel;
-    last = vgrade::io::run_batch(sweep, o);
+    last = vgrade::pipeline::run_batch(sweep, o);
     total += last.elapsed_s;
     ++n;
   }

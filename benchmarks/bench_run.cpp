@@ -13,7 +13,7 @@
 
 #include "io/gcode_writer.hpp"
 #include "io/job_file.hpp"
-#include "io/job_runner.hpp"
+#include "pipeline/job_runner.hpp"
 
 namespace {
 
@@ -102,7 +102,7 @@ void run_job(benchmark::State& state, const vgrade::io::Job& job, const std::str
   std::size_t n = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    vgrade::io::JobResult r = vgrade::io::compute_job(job);
+    vgrade::pipeline::JobResult r = vgrade::pipeline::compute_job(job);
     std::string gcode = vgrade::io::gcode_to_string(r.graded, job.output.gcode);
     benchmark::DoNotOptimize(gcode.data());
     total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -14,14 +14,14 @@
 #include "core/error.hpp"
 #include "core/format.hpp"
 #include "io/gcode_reader.hpp"
-#include "io/raster.hpp"
+#include "render/raster.hpp"
 
 namespace {
 
 using vgrade::Vec2;
-using vgrade::io::Canvas;
+using vgrade::render::Canvas;
 using vgrade::io::GcodeProgram;
-using vgrade::io::Rgb;
+using vgrade::render::Rgb;
 
 struct Extent {
   Vec2 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max()};

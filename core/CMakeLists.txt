@@ -1,4 +1,4 @@
-add_library(vgrade_core parallel.cpp)
+add_library(vgrade_core parallel.cpp atomic_file.cpp mesh.cpp)
 add_library(vgrade::core ALIAS vgrade_core)
 target_include_directories(vgrade_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vgrade_core PUBLIC TBB::tbb Threads::Threads)

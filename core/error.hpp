@@ -4,6 +4,8 @@
 ///
 /// - InputError: the user's input is wrong (a file, a JSON field, an option). Exit code 2.
 /// - InternalError: a bug or an impossible state inside vgrade. Exit code 3.
+/// - Cancelled: the progress hook asked a long operation to stop. Not bad input; the
+///   operation leaves no result and writes nothing. Exit code 130.
 
 #include <stdexcept>
 #include <string>
@@ -47,6 +49,17 @@ class InputError : public Error {
 class InternalError : public Error {
  public:
   using Error::Error;
+};
+
+/// A long operation stopped because its progress hook returned false. `stage` names it.
+class Cancelled : public Error {
+ public:
+  explicit Cancelled(const std::string& stage)
+      : Error(stage.empty() ? "cancelled" : stage + ": cancelled"), stage_(stage) {}
+  const std::string& stage() const { return stage_; }
+
+ private:
+  std::string stage_;
 };
 
 }  // namespace vgrade

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/geometry.hpp"
@@ -23,5 +24,11 @@ struct TriangleMesh {
     return box;
   }
 };
+
+/// A content hash of the vertices and faces (FNV-1a from `seed`): equal meshes, equal bytes.
+std::uint64_t mesh_fingerprint(const TriangleMesh& mesh, std::uint64_t seed);
+
+/// Throws InputError(source, field, ...) when a face refers to a vertex that does not exist.
+void check_faces(const TriangleMesh& mesh, const std::string& source, const std::string& field);
 
 }  // namespace vgrade

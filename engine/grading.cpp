@@ -646,6 +646,8 @@ Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
         }
       },
       ExecutionPolicy::Par, 1);
+  // A cancelled grade has no result: half-graded layers must not reach a writer.
+  if (cancelled) throw Cancelled("grading");
 
   if (report) {
     GradeReport r;

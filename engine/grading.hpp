@@ -101,8 +101,8 @@ struct GradeReport {
 };
 
 /// Grades `paths` (deposition paths only) and returns the graded copy. Output is identical at
-/// any thread count. `report` may be null. Returns early with the input unchanged where the
-/// progress hook cancels.
+/// any thread count. `report` may be null. Throws Cancelled when the progress hook cancels (no
+/// half-graded result).
 Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
                           const ChannelSamplerFactory& make_sampler, GradeReport* report = nullptr,
                           const ProgressFn& progress = {});

@@ -364,7 +364,7 @@ PlaneSlices slice_at_planes(const TriangleMesh& mesh, std::span<const double> pl
         }
       },
       policy, grain);
-  if (cancelled) throw InputError("", "slice", "cancelled");
+  if (cancelled) throw Cancelled("slicing");
 
   out.report.degenerate_faces = sm.degenerate_faces;
   for (std::size_t p = 0; p < np; ++p) {

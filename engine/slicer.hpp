@@ -55,7 +55,7 @@ std::vector<Layer> plan_mesh_layers(const TriangleMesh& mesh, const SliceOptions
 
 /// Slices `mesh` (machine frame, mm). Layers come from the mesh's extent along the direction
 /// (plan_layers); polygons are in the slicing frame. Calls `progress` ("slice", fraction) from
-/// worker threads; a false return cancels with InputError("", "slice", "cancelled").
+/// worker threads; a false return cancels: throws Cancelled.
 LayerStack slice_mesh(const TriangleMesh& mesh, const SliceOptions& options,
                       const ProgressFn& progress = {});
 

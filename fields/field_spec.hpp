@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/geometry.hpp"
+#include "core/hash.hpp"
 #include "core/transform.hpp"
 
 namespace vgrade::fields {
@@ -132,5 +133,15 @@ struct SdfSettings {
     return h;
   }
 };
+
+/// Cache keys, written next to the specs they identify: every member that changes a result is
+/// in the key (the definitions unpack each struct whole, so a new member fails to compile
+/// until it is keyed).
+void append_key(KeyWriter& k, const ChannelSpec& channel);
+/// The settings a distance grid depends on (not the per-mesh voxel table nor exact_sections,
+/// which choose between grids and sections).
+void append_grid_key(KeyWriter& k, const SdfSettings& settings);
+/// Everything of the settings a field set depends on.
+void append_key(KeyWriter& k, const SdfSettings& settings);
 
 }  // namespace vgrade::fields

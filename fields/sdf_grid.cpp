@@ -18,6 +18,7 @@
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/util/NullInterrupter.h>
 
+#include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "core/hash.hpp"
 #include "core/parallel.hpp"
@@ -36,21 +37,6 @@ void ensure_openvdb_initialized() {
 }
 
 // Every face's vertex indices in range (a grid's nearest triangles index them directly).
-void check_faces(const TriangleMesh& mesh, const std::string& name) {
-  for (const auto& f : mesh.faces)
-    for (auto v : f)
-      if (v >= mesh.vertices.size())
-        throw InputError("", name, "face refers to vertex " + std::to_string(v) + " of " +
-                                       std::to_string(mesh.vertices.size()));
-}
-
-// A fingerprint of a mesh's vertices and faces, so a grid file's nearest triangles are read
-// back only with the mesh they index.
-std::uint64_t mesh_fingerprint(const TriangleMesh& mesh) {
-  std::uint64_t h = fnv1a64_bytes(mesh.vertices.data(), mesh.vertices.size() * sizeof(Vec3));
-  return fnv1a64_bytes(mesh.faces.data(), mesh.faces.size() * sizeof(mesh.faces.front()), h);
-}
-
 std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std::string& name,
                                          double h, double exterior_mm, double interior_mm,
                                          openvdb::Int32Grid::Ptr nearest = nullptr,
@@ -77,7 +63,7 @@ std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std
     }
     // Per vertex its triangles (3 entries per triangle in all, whatever the valences).
     impl->corners = mesh->faces;
-    impl->mesh_fingerprint = mesh_fingerprint(*mesh);
+    impl->mesh_fingerprint = mesh_fingerprint(*mesh, kFnv1a64Offset);
     auto& start = impl->vertex_start;
     start.assign(mesh->vertices.size() + 1, 0);
     for (const auto& f : mesh->faces)
@@ -411,7 +397,7 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
       !std::isfinite(settings.interior_band_voxels))
     throw InputError("", name, "SDF band widths must be at least 1 voxel");
   if (mesh.empty()) throw InputError("", name, "mesh has no triangles; cannot build an SDF");
-  check_faces(mesh, name);
+  check_faces(mesh, "", name);
 
   report.topology = analyze_topology(mesh);
   const bool closed = report.topology.closed();
@@ -480,7 +466,7 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
     grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
         interrupter, adapter, *xform, band, band, openvdb::tools::UNSIGNED_DISTANCE_FIELD,
         nearest.get());
-    if (interrupter.cancelled()) throw InputError("", name, "cancelled");
+    if (interrupter.cancelled()) throw Cancelled("distance grid of " + name);
     // Sign every active voxel by the majority of six half-ray parities (±x, ±y, ±z) through
     // the voxel centre; a hole spoils few of the six rays, so the vote survives it.
     std::vector<openvdb::Vec3d> pts_index;
@@ -516,7 +502,8 @@ SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const s
         " inconsistently oriented edges): sign taken from a 6-ray parity vote" +
         (tie_count ? " (" + std::to_string(tie_count) + " tied voxels set outside)" : ""));
   }
-  if (interrupter.cancelled() || !grid) throw InputError("", name, "cancelled");
+  if (interrupter.cancelled()) throw Cancelled("distance grid of " + name);
+  if (!grid) throw InternalError("meshToVolume returned no grid for " + name);
   grid->setName(name);
 
   auto impl = make_impl(grid, name, h, report.exterior_band_mm, report.interior_band_mm,
@@ -586,26 +573,11 @@ void write_sdf_file(const SdfGrid& grid, const SdfBuildReport& report,
   const std::string header = std::string(kFormat) + " " + std::to_string(payload.size()) + " " +
                              std::to_string(fnv1a64(payload)) + "\n";
 
-  // Unique in the folder per writer: concurrent runs may write the same grid.
-  const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-  std::filesystem::path tmp = path;
-  tmp += ".tmp." + std::to_string(stamp) + "." +
-         std::to_string(reinterpret_cast<std::uintptr_t>(&copy));
-  std::error_code ec;
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << header << payload;
-    out.close();
-    if (!out) {
-      std::filesystem::remove(tmp, ec);
-      throw InputError(path.string(), "", "cannot write the grid file");
-    }
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw InputError(path.string(), "", "cannot write the grid: " + ec.message());
-  }
+  // Concurrent runs (cluster tasks sharing a grid cache) may write the same grid: each writes
+  // its own temporary, and the last rename wins with a complete file.
+  AtomicFile out(path, true);
+  out.stream() << header << payload;
+  out.commit();
 }
 
 std::string openvdb_version() { return openvdb::getLibraryVersionString(); }
@@ -639,9 +611,9 @@ std::optional<SdfGrid> read_sdf_file(const std::filesystem::path& path, SdfBuild
       nearest = openvdb::gridPtrCast<openvdb::Int32Grid>(grids->back());
       if (!nearest || !mesh ||
           nearest->metaValue<std::string>("vgrade_mesh_fingerprint") !=
-              hex64(mesh_fingerprint(*mesh)))
+              hex64(mesh_fingerprint(*mesh, kFnv1a64Offset)))
         return std::nullopt;
-      check_faces(*mesh, grid->getName());  // throws: caught below, no grid
+      check_faces(*mesh, "", grid->getName());  // throws: caught below, no grid
     }
     SdfBuildReport r;
     r.mesh = grid->metaValue<std::string>("vgrade_mesh");

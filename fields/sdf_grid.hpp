@@ -140,7 +140,7 @@ class SdfGrid {
 /// open or broken ones (see MeshTopologyReport) get an unsigned distance signed by a vote of
 /// six axis-ray parities per voxel, then a signed flood fill of the tiles; `report` says which.
 /// `fill_interior` stores distances through the whole interior (closed meshes only).
-/// `progress` may cancel; cancellation throws InputError("", name, "cancelled").
+/// `progress` may cancel; cancellation throws Cancelled.
 SdfGrid build_sdf(const TriangleMesh& mesh, const SdfSettings& settings, const std::string& name,
                   SdfBuildReport* report = nullptr, const ProgressFn& progress = {},
                   const VoxelBudget& budget = {});

@@ -19,7 +19,7 @@ endfunction()
 
 # The mesh reader is compiled once for the four mesh targets.
 add_library(vgrade_fuzz_mesh_reader OBJECT ${PROJECT_SOURCE_DIR}/io/mesh_reader.cpp
-            ${PROJECT_SOURCE_DIR}/io/atomic_file.cpp)
+            ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp)
 target_link_libraries(vgrade_fuzz_mesh_reader PRIVATE vgrade::core OpenMeshCore)
 target_compile_features(vgrade_fuzz_mesh_reader PRIVATE cxx_std_20)
 target_compile_options(vgrade_fuzz_mesh_reader PRIVATE -fsanitize=fuzzer-no-link,address,undefined
@@ -31,14 +31,14 @@ endforeach()
 
 vgrade_fuzzer(fuzz_job
               SOURCES fuzz_job.cpp ${PROJECT_SOURCE_DIR}/io/job_file.cpp
-                      ${PROJECT_SOURCE_DIR}/io/atomic_file.cpp
+                      ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp
                       ${PROJECT_SOURCE_DIR}/io/gcode_dialect.cpp
               LIBS nlohmann_json::nlohmann_json)
 
 vgrade_fuzzer(fuzz_sweep
               SOURCES fuzz_sweep.cpp ${PROJECT_SOURCE_DIR}/io/sweep.cpp
                       ${PROJECT_SOURCE_DIR}/io/job_file.cpp
-                      ${PROJECT_SOURCE_DIR}/io/atomic_file.cpp
+                      ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp
                       ${PROJECT_SOURCE_DIR}/io/gcode_dialect.cpp
               LIBS nlohmann_json::nlohmann_json
               DEFS VGRADE_FUZZ_SWEEP_FOLDER="${PROJECT_SOURCE_DIR}/examples/sweep-esp")

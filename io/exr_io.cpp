@@ -20,6 +20,7 @@
 #include <set>
 #include <system_error>
 
+#include "core/atomic_file.hpp"
 #include "core/error.hpp"
 
 namespace vgrade::io {
@@ -45,13 +46,6 @@ bool is_reserved_attribute(const std::string& name) {
                                                  "chunkCount",
                                                  kChannelOrderAttribute};
   return reserved.count(name) > 0;
-}
-
-std::filesystem::path temp_name_for(const std::filesystem::path& target) {
-  static std::atomic<unsigned> counter{0};
-  std::filesystem::path tmp = target;
-  tmp += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  return tmp;
 }
 
 std::string join_names(const std::vector<ExrChannel>& channels) {
@@ -134,14 +128,12 @@ void write_exr(const std::filesystem::path& path, int width, int height,
         Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(c.values.data())),
                    sizeof(float), sizeof(float) * static_cast<std::size_t>(width)));
 
-  const std::filesystem::path temp = temp_name_for(path);
-  std::error_code ec;
+  AtomicPath temp(path);
   try {
-    Imf::OutputFile file(temp.c_str(), header);
+    Imf::OutputFile file(temp.path().c_str(), header);
     file.setFrameBuffer(frame);
     file.writePixels(height);
   } catch (const std::exception& e) {
-    std::filesystem::remove(temp, ec);
     const auto folder =
         path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
     if (!std::filesystem::is_directory(folder))
@@ -149,12 +141,7 @@ void write_exr(const std::filesystem::path& path, int width, int height,
                        "cannot write here: folder " + folder.string() + " does not exist");
     throw InputError(source, "", std::string("cannot write EXR: ") + e.what());
   }
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(temp, ignored);
-    throw InputError(source, "", "cannot rename into place: " + ec.message());
-  }
+  temp.commit();
 }
 
 ExrImage read_exr(const std::filesystem::path& path) {

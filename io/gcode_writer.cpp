@@ -9,7 +9,7 @@
 
 #include "core/error.hpp"
 #include "core/format.hpp"
-#include "io/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 namespace vgrade::io {
 

@@ -73,7 +73,7 @@ struct GcodeOptions {
 /// channel missing from the schema, a layer without height (marlin), or a failed stream.
 void write_gcode(const Toolpaths& toolpaths, const GcodeOptions& options, std::ostream& out);
 
-/// Writes to `path` through io::AtomicFile (no partial file on failure; InputError when the
+/// Writes to `path` through vgrade::AtomicFile (no partial file on failure; InputError when the
 /// folder is not writable).
 void write_gcode_file(const Toolpaths& toolpaths, const GcodeOptions& options,
                       const std::filesystem::path& path);

@@ -11,7 +11,7 @@
 #include <utility>
 
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 namespace vgrade::io {
 

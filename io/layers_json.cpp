@@ -1,7 +1,7 @@
 #include "io/layers_json.hpp"
 
 #include "core/format.hpp"
-#include "io/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 namespace vgrade::io {
 namespace {

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 namespace vgrade::io {
 

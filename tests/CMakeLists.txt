@@ -15,23 +15,36 @@ endif()
 
 add_library(vgrade_test_main STATIC test_main.cpp test_support.cpp)
 target_include_directories(vgrade_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vgrade_test_main PUBLIC Catch2::Catch2 vgrade::io vgrade::engine
-                      vgrade::fields vgrade::core)
+target_link_libraries(vgrade_test_main PUBLIC Catch2::Catch2 vgrade::core)
 target_compile_definitions(vgrade_test_main PUBLIC
     VGRADE_MODELS_DIR="${VGRADE_MODELS_DIR}"
     VGRADE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     VGRADE_BINARY="$<TARGET_FILE:vgrade>")
 vgrade_target_options(vgrade_test_main)
 
-foreach(area core engine fields io tools)
+# Each area's tests link that area's library (and what its tests read back: JSON, Clipper as
+# an independent oracle, OpenVDB and OpenEXR files). Areas whose tests run the vgrade binary
+# wait for it.
+set(area_libs_core vgrade::core)
+# engine tests read the example and shared meshes through io::read_mesh (a fixture).
+set(area_libs_engine vgrade::engine vgrade::io PkgConfig::POLYCLIPPING)
+set(area_libs_fields vgrade::fields OpenVDB::openvdb)
+set(area_libs_io vgrade::io nlohmann_json::nlohmann_json OpenEXR::OpenEXR)
+set(area_libs_render vgrade::render)
+set(area_libs_pipeline vgrade::pipeline nlohmann_json::nlohmann_json PkgConfig::POLYCLIPPING
+    OpenVDB::openvdb OpenEXR::OpenEXR)
+set(area_libs_tools vgrade::pipeline nlohmann_json::nlohmann_json)
+set(areas_running_cli io pipeline tools)
+
+foreach(area core engine fields io render pipeline tools)
   file(GLOB area_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
   if(area_sources)
     add_executable(vgrade_tests_${area} ${area_sources})
-    target_link_libraries(vgrade_tests_${area} PRIVATE vgrade_test_main
-                          nlohmann_json::nlohmann_json PkgConfig::POLYCLIPPING OpenVDB::openvdb
-                          OpenEXR::OpenEXR)
+    target_link_libraries(vgrade_tests_${area} PRIVATE vgrade_test_main ${area_libs_${area}})
     vgrade_target_options(vgrade_tests_${area})
-    add_dependencies(vgrade_tests_${area} vgrade)
+    if(area IN_LIST areas_running_cli)
+      add_dependencies(vgrade_tests_${area} vgrade)
+    endif()
     catch_discover_tests(vgrade_tests_${area} TEST_PREFIX "${area}: "
                          PROPERTIES TIMEOUT 600)
   endif()

@@ -10,7 +10,7 @@
 #include "core/error.hpp"
 #include "core/format.hpp"
 #include "core/parallel.hpp"
-#include "io/batch.hpp"
+#include "pipeline/batch.hpp"
 #include "io/sweep.hpp"
 #include "tools/commands.hpp"
 
@@ -32,7 +32,7 @@ struct BatchArgs {
 };
 
 /// SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT (minus SLURM_ARRAY_TASK_MIN), if set.
-std::optional<io::Shard> slurm_shard() {
+std::optional<pipeline::Shard> slurm_shard() {
   const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
   const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
   if (!id || !count) return std::nullopt;
@@ -42,7 +42,7 @@ std::optional<io::Shard> slurm_shard() {
   const long i = std::strtol(id, &end, 10);
   if (*end != '\0') throw InputError(source, "", "SLURM_ARRAY_TASK_ID is not an integer");
   const long m = min ? std::strtol(min, &end, 10) : 0;
-  return io::parse_shard(std::to_string(i - m) + "/" + count, source);
+  return pipeline::parse_shard(std::to_string(i - m) + "/" + count, source);
 }
 
 std::string seconds_text(double s) {
@@ -52,7 +52,7 @@ std::string seconds_text(double s) {
 }
 
 void merge(const BatchArgs& args, Context& ctx) {
-  const io::MergeResult m = io::merge_shard_manifests(args.merge_dir);
+  const pipeline::MergeResult m = pipeline::merge_shard_manifests(args.merge_dir);
   if (!args.quiet) {
     std::string out = "vgrade batch --merge: " + std::to_string(m.shard_files.size()) +
                       " shard manifests, " + std::to_string(m.merged) + " of " +
@@ -82,10 +82,10 @@ void run(const BatchArgs& args, Context& ctx) {
   if (args.output_dir.empty()) throw InputError("vgrade batch", "", "-o OUTDIR is required");
   ThreadLimit limit(args.threads);
   const io::Sweep sweep = io::load_sweep(args.sweep);
-  io::BatchOptions options;
+  pipeline::BatchOptions options;
   options.output_dir = args.output_dir;
   if (!args.shard.empty()) {
-    options.shard = io::parse_shard(args.shard);
+    options.shard = pipeline::parse_shard(args.shard);
   } else if (auto s = slurm_shard()) {
     options.shard = *s;
   }
@@ -95,7 +95,7 @@ void run(const BatchArgs& args, Context& ctx) {
   options.hash_salt = std::string("vgrade ") + VGRADE_VERSION;
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   if (args.progress || tty) {
-    options.progress = [tty](const io::BatchProgress& p) {
+    options.progress = [tty](const pipeline::BatchProgress& p) {
       std::string line = "batch: " + std::to_string(p.done) + "/" + std::to_string(p.total) +
                          " variants (" + std::to_string(p.failed) + " failed, " +
                          std::to_string(p.skipped) + " skipped), " + seconds_text(p.elapsed_s);
@@ -106,7 +106,7 @@ void run(const BatchArgs& args, Context& ctx) {
       } else {
         std::fprintf(stderr, "%s\n", line.c_str());
       }
-      if (p.last && p.last->status == io::VariantStatus::Failed) {
+      if (p.last && p.last->status == pipeline::VariantStatus::Failed) {
         if (tty) std::fputc('\n', stderr);
         std::fprintf(stderr, "batch: variant %zu (%s) failed: %s\n", p.last->index,
                      p.last->id.c_str(), p.last->error.c_str());
@@ -114,7 +114,7 @@ void run(const BatchArgs& args, Context& ctx) {
       std::fflush(stderr);
     };
   }
-  const io::BatchResult r = io::run_batch(sweep, options);
+  const pipeline::BatchResult r = pipeline::run_batch(sweep, options);
   if (!args.quiet) {
     std::string out = "vgrade batch: " + std::to_string(r.records.size()) + " variants";
     if (options.shard.count > 1)
@@ -134,8 +134,8 @@ void run(const BatchArgs& args, Context& ctx) {
       out += "  grid cache " + options.grid_cache_dir.string() + ": " +
              std::to_string(r.cache.grid_file_reads) + " read, " +
              std::to_string(r.cache.grid_file_writes) + " written\n";
-    for (const io::VariantRecord& v : r.records)
-      if (v.status == io::VariantStatus::Failed)
+    for (const pipeline::VariantRecord& v : r.records)
+      if (v.status == pipeline::VariantStatus::Failed)
         out += "  failed " + std::to_string(v.index) + " " + v.id + ": " + v.error + "\n";
     out += "  wrote " + r.manifest.string() + "\n";
     std::fputs(out.c_str(), stdout);

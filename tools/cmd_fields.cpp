@@ -3,7 +3,7 @@
 #include <memory>
 
 #include "core/parallel.hpp"
-#include "io/field_slice.hpp"
+#include "pipeline/field_slice.hpp"
 #include "io/job_file.hpp"
 #include "tools/commands.hpp"
 
@@ -25,23 +25,23 @@ struct FieldsSliceArgs {
 void run(const FieldsSliceArgs& a, Context& ctx) {
   ThreadLimit limit(a.threads);
   const io::Job job = io::load_job(a.job);
-  io::FieldSliceOptions options;
-  options.plane = io::parse_slice_plane(a.plane);
+  pipeline::FieldSliceOptions options;
+  options.plane = pipeline::parse_slice_plane(a.plane);
   options.resolution_mm = a.resolution_mm;
   options.progress = terminal_progress(a.progress);
-  const io::FieldSlice slice = io::slice_fields(job, options);
+  const pipeline::FieldSlice slice = pipeline::slice_fields(job, options);
   // Everything is computed; now write (each file atomically).
-  io::write_field_slice_exr(slice, a.exr, a.plane);
+  pipeline::write_field_slice_exr(slice, a.exr, a.plane);
   std::printf("wrote %s: %d x %d pixels of %.3f mm, channels:", a.exr.c_str(), slice.width,
               slice.height, slice.pixel_mm);
   for (const auto& n : slice.names) std::printf(" %s", n.c_str());
   std::printf("\n");
   if (!a.png.empty()) {
-    io::write_field_slice_png(slice, a.png);
+    pipeline::write_field_slice_png(slice, a.png);
     std::printf("wrote %s\n", a.png.c_str());
   }
   if (!a.vdb.empty()) {
-    io::write_job_grids_vdb(job, a.vdb, options.progress);
+    pipeline::write_job_grids_vdb(job, a.vdb, options.progress);
     std::printf("wrote %s\n", a.vdb.c_str());
   }
   ctx.exit_code = 0;

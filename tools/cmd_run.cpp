@@ -5,7 +5,7 @@
 #include "core/format.hpp"
 #include "core/parallel.hpp"
 #include "io/job_file.hpp"
-#include "io/job_runner.hpp"
+#include "pipeline/job_runner.hpp"
 #include "tools/commands.hpp"
 
 namespace vgrade::cli {
@@ -26,13 +26,13 @@ struct RunArgs {
 void run(const RunArgs& args, Context& ctx) {
   ThreadLimit limit(args.threads);
   const io::Job job = io::load_job(args.job);
-  io::RunOptions options;
+  pipeline::RunOptions options;
   options.output_dir = args.output_dir;
   options.previews = !args.no_previews;
   if (!args.export_meshes.empty()) options.export_meshes_dir = args.export_meshes;
   options.progress = terminal_progress(args.progress);
   options.grid_cache_dir = args.grid_cache;
-  const io::RunSummary s = io::run_job(job, options);
+  const pipeline::RunSummary s = pipeline::run_job(job, options);
   for (const std::string& w : s.warnings) warn(w);
   if (s.grid_file_errors > 0)
     warn(std::to_string(s.grid_file_errors) + " distance grids could not be written to " +

@@ -15,7 +15,7 @@
 #include "io/gcode_writer.hpp"
 #include "io/layers_json.hpp"
 #include "io/mesh_reader.hpp"
-#include "io/svg_writer.hpp"
+#include "render/svg_writer.hpp"
 #include "tools/commands.hpp"
 #include "tools/slice_settings.hpp"
 
@@ -157,7 +157,7 @@ void run_slice(const SliceCommandOptions& options) {
     json.include_polygons = options.layers_json_polygons;
     io::write_layers_json(options.layers_json_path, stack, json);
   }
-  if (!options.svg_dir.empty()) io::write_layer_svgs(options.svg_dir, stack);
+  if (!options.svg_dir.empty()) render::write_layer_svgs(options.svg_dir, stack);
   print_summary(options, stack);
   if (settings) write_machine_code(options, *settings, stack);
 }

@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "io/job_file.hpp"
-#include "io/job_runner.hpp"
+#include "pipeline/job_runner.hpp"
 #include "tools/commands.hpp"
 
 namespace vgrade::cli {
@@ -26,7 +26,7 @@ void add_validate_command(CLI::App& app, Context& ctx) {
     std::size_t warnings = 0;
     if (!*quick) {
       std::vector<std::string> w;
-      io::check_job(job, &w);
+      pipeline::check_job(job, &w);
       for (const auto& s : w) warn(s);
       warnings = w.size();
     }

@@ -1,8 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <cmath>
 #include <random>
 
+#include "core/error.hpp"
 #include "core/parallel.hpp"
 #include "engine/grading.hpp"
 
@@ -352,4 +354,17 @@ TEST_CASE("a flat stretch keeps its exact value up to where the field leaves it"
   }
   CHECK(changed);
   CHECK(report.channels[0].max_deviation <= 0.01 + 1e-12);
+}
+
+TEST_CASE("a cancelled grade throws Cancelled and returns nothing half-graded",
+          "[engine][grading]") {
+  const Toolpaths tp = line_paths(8, 1);
+  const GradeOptions opt = one_channel(0, 0.01);
+  std::atomic<int> calls{0};
+  // Cancel after the third layer: the grader must not hand back a mix of graded and
+  // ungraded layers (a writer would emit it as if it were graded).
+  const ProgressFn stop_late = [&](std::string_view, double) { return ++calls < 3; };
+  CHECK_THROWS_AS(grade_toolpaths(tp, opt, factory(), nullptr, stop_late), Cancelled);
+  const Toolpaths graded = grade_toolpaths(tp, opt, factory());
+  CHECK(graded.segment_count() > tp.segment_count());
 }

@@ -13,8 +13,6 @@
 #include "engine/path_planner.hpp"
 #include "engine/settings_regions.hpp"
 #include "engine/slicer.hpp"
-#include "io/job_file.hpp"
-#include "io/job_runner.hpp"
 #include "io/mesh_reader.hpp"
 #include "test_support.hpp"
 
@@ -316,28 +314,4 @@ TEST_CASE("settings regions: bad overrides and layer counts", "[settings_regions
   const Toolpaths x = plan_toolpaths(pl.stack, s, none, {});
   const Toolpaths y = plan_toolpaths(pl.stack, s, {});
   for (std::size_t i = 0; i < x.layers.size(); ++i) CHECK(x.layers[i].points == y.layers[i].points);
-}
-
-TEST_CASE("settings regions: the example job plans dense and empty boxes", "[settings_regions]") {
-  const io::Job job = io::load_job(test::source_path("examples/settings-infill/job.json"));
-  const io::JobResult r = io::compute_job(job);
-  REQUIRE(r.planned.layers.size() == 6);
-  std::size_t dense = 0;
-  for (std::size_t li = 0; li < r.planned.layers.size(); ++li) {
-    const LayerToolpaths& l = r.planned.layers[li];
-    for (const Path& p : l.paths) {
-      if (p.kind == PathKind::Travel) continue;
-      CHECK(p.region != 2);  // empty_b: infill off, and regions add no perimeters
-      if (p.region == 1) {
-        CHECK(p.kind == PathKind::Infill);
-        ++dense;
-      }
-      if (p.kind != PathKind::Infill) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-        const Vec2 a = l.points[p.first + k], b = l.points[p.first + k + 1];
-        for (int j = 0; j <= 16; ++j) CHECK_FALSE(kBoxB.contains(a + (b - a) * (j / 16.0), 0.25));
-      }
-    }
-  }
-  CHECK(dense > 0);
 }

@@ -14,10 +14,10 @@
 #include "core/error.hpp"
 #include "engine/polygon_ops.hpp"
 #include "engine/slicer.hpp"
-#include "io/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 #include "io/layers_json.hpp"
 #include "io/mesh_reader.hpp"
-#include "io/svg_writer.hpp"
+#include "render/svg_writer.hpp"
 #include "test_support.hpp"
 
 using namespace vgrade;
@@ -364,7 +364,7 @@ TEST_CASE("progress is reported and can cancel", "[engine][slicer]") {
   CHECK_THROWS_AS(slice_mesh(sphere, with_height(0.5), [](std::string_view, double) {
                     return false;
                   }),
-                  InputError);
+                  Cancelled);
 }
 
 TEST_CASE("real models: layer volume matches mesh volume within 0.5%", "[engine][slicer]") {
@@ -400,64 +400,6 @@ TEST_CASE("benchy: 240 layers, identical serial and parallel", "[engine][slicer]
   // A child at the parent's planes: the same mesh gives the same polygons.
   const LayerStack again = slice_mesh_at_layers(benchy, seq, opt);
   require_identical(seq, again);
-}
-
-TEST_CASE("layers JSON and SVG describe the stack", "[engine][slicer][io]") {
-  const LayerStack stack =
-      slice_mesh(make_torus(10.0, 3.0, 48, 20, {0, 0, 3}), with_height(0.5));
-  io::LayersJsonOptions jopt;
-  jopt.include_polygons = true;
-  const auto j = nlohmann::json::parse(io::layers_json(stack, jopt));
-  REQUIRE(j["layer_count"].get<std::size_t>() == stack.layers.size());
-  REQUIRE(j["layers"].size() == stack.layers.size());
-  double volume = 0.0;
-  for (std::size_t i = 0; i < stack.layers.size(); ++i) {
-    const auto& jl = j["layers"][i];
-    const Layer& l = stack.layers[i];
-    CHECK(jl["z_slice"].get<double>() == Approx(l.z_slice).margin(1e-6));
-    CHECK(jl["area_mm2"].get<double>() == Approx(area(l.polygons)).margin(1e-4));
-    CHECK(jl["outer_loops"].get<std::size_t>() == l.polygons.size());
-    CHECK(jl["holes"].get<std::size_t>() == count_rings(l.polygons).holes);
-    CHECK(jl["polygons"].size() == l.polygons.size());
-    volume += jl["area_mm2"].get<double>() * jl["height"].get<double>();
-  }
-  CHECK(j["volume_mm3"].get<double>() == Approx(volume).margin(1e-2));
-  CHECK(j["report"]["open_loops_dropped"].get<std::size_t>() == 0);
-
-  const auto dir = vgrade::test::scratch_dir("slicer-svg");
-  io::write_layer_svgs(dir / "svg", stack);
-  const std::string mid = io::read_file(dir / "svg" / "layer_0006.svg");
-  CHECK(mid.find("fill-rule=\"evenodd\"") != std::string::npos);
-  // One path per ExPolygon, holes as extra subpaths: a torus layer has 2 'M' commands.
-  CHECK(std::count(mid.begin(), mid.end(), 'M') == 2);
-  char last[32];
-  std::snprintf(last, sizeof last, "layer_%04zu.svg", stack.layers.size() - 1);
-  CHECK(std::filesystem::exists(dir / "svg" / last));
-  std::filesystem::remove_all(dir);
-}
-
-TEST_CASE("vgrade slice writes layers JSON and SVGs, rejects bad options",
-          "[engine][slicer][cli]") {
-  const auto dir = vgrade::test::scratch_dir("slicer-cli");
-  const std::string mesh = vgrade::test::model_path("box_20mm_cube.obj").string();
-  const auto ok = vgrade::test::run_vgrade(
-      "slice '" + mesh + "' --layer-height 0.5 --direction 0,1,0 --layers-json '" +
-      (dir / "l.json").string() + "' --svg '" + (dir / "svg").string() + "' --threads 1");
-  INFO(ok.output);
-  REQUIRE(ok.exit_code == 0);
-  const auto j = nlohmann::json::parse(io::read_file(dir / "l.json"));
-  REQUIRE(j["layer_count"].get<int>() == 40);
-  for (const auto& l : j["layers"]) CHECK(l["area_mm2"].get<double>() == Approx(400.0));
-  CHECK(std::filesystem::exists(dir / "svg" / "layer_0039.svg"));
-
-  const auto bad = vgrade::test::run_vgrade("slice '" + mesh + "' --layer-height 0");
-  CHECK(bad.exit_code == 2);
-  CHECK(bad.output.find("--layer-height") != std::string::npos);
-  const auto bad_dir =
-      vgrade::test::run_vgrade("slice '" + mesh + "' --layer-height 0.2 --direction 0,0");
-  CHECK(bad_dir.exit_code == 2);
-  CHECK(bad_dir.output.find("--direction") != std::string::npos);
-  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("face order and vertex order do not change the sections", "[engine][slicer]") {

@@ -240,7 +240,7 @@ TEST_CASE("progress can cancel a build", "[fields][sdf]") {
   SdfSettings st;
   st.voxel_mm = 0.1;
   ProgressFn stop = [](std::string_view, double) { return false; };
-  CHECK_THROWS_AS(build_sdf(sphere, st, "s", nullptr, stop), InputError);
+  CHECK_THROWS_AS(build_sdf(sphere, st, "s", nullptr, stop), Cancelled);
   CHECK_THROWS_AS(build_sdf(TriangleMesh{}, st, "empty"), InputError);
   st.voxel_mm = 0.0;
   CHECK_THROWS_AS(build_sdf(sphere, st, "s"), InputError);

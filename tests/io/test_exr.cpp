@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 #include "io/exr_io.hpp"
 #include "test_support.hpp"
 
@@ -70,7 +70,7 @@ TEST_CASE("EXR round trip: channels, known pixels and attributes", "[io][exr]") 
 
   // Same input, same bytes.
   io::write_exr(dir / "again.exr", w, h, channels, attributes);
-  CHECK(io::read_file(path) == io::read_file(dir / "again.exr"));
+  CHECK(vgrade::read_file(path) == vgrade::read_file(dir / "again.exr"));
   std::filesystem::remove_all(dir);
 }
 

@@ -11,7 +11,7 @@
 #include "core/error.hpp"
 #include "core/format.hpp"
 #include "engine/toolpath.hpp"
-#include "io/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 #include "io/gcode_dialect.hpp"
 #include "io/gcode_reader.hpp"
 #include "io/gcode_writer.hpp"
@@ -440,7 +440,7 @@ TEST_CASE("writing to an unwritable folder throws InputError and leaves no file"
   CHECK_THROWS_AS(io::write_gcode_file(tp, {}, missing), InputError);
   CHECK_FALSE(std::filesystem::exists(missing));
   // A path whose "folder" is a regular file.
-  io::write_file_atomically(dir / "plain", "x");
+  vgrade::write_file_atomically(dir / "plain", "x");
   CHECK_THROWS_AS(io::write_gcode_file(tp, {}, dir / "plain" / "job.gcode"), InputError);
   // An invalid option fails before anything is written.
   io::GcodeOptions bad;
@@ -451,7 +451,7 @@ TEST_CASE("writing to an unwritable folder throws InputError and leaves no file"
                       std::filesystem::directory_iterator()) == 1);
   // A good write produces exactly the string form.
   io::write_gcode_file(tp, {}, dir / "job.gcode");
-  CHECK(io::read_file(dir / "job.gcode") == io::gcode_to_string(tp, {}));
+  CHECK(vgrade::read_file(dir / "job.gcode") == io::gcode_to_string(tp, {}));
   CHECK(io::read_gcode_file(dir / "job.gcode").layers.size() == 2);
   std::filesystem::remove_all(dir);
 }

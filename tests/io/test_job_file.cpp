@@ -9,7 +9,7 @@
 #include <string>
 
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 #include "io/job_file.hpp"
 #include "test_support.hpp"
 
@@ -431,7 +431,7 @@ TEST_CASE("A child part moves with its parent", "[io][job]") {
 }
 
 TEST_CASE("The example in docs/job-format.md parses against examples/emboss-wall", "[io][job]") {
-  const std::string doc = io::read_file(test::source_path("docs/job-format.md"));
+  const std::string doc = vgrade::read_file(test::source_path("docs/job-format.md"));
   const std::size_t marker = doc.find("<!-- example: emboss -->");
   REQUIRE(marker != std::string::npos);
   const std::size_t start = doc.find("```json\n", marker);

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 #include "io/mesh_info.hpp"
 #include "io/mesh_reader.hpp"
 #include "io/mesh_writer.hpp"
@@ -194,7 +194,7 @@ TEST_CASE("binary STL whose header starts with 'solid' is read as binary", "[io]
   const auto dir = vgrade::test::scratch_dir("mesh-solid");
   const TriangleMesh box = vgrade::test::make_box({0, 0, 0}, {1, 2, 3});
   vgrade::io::write_binary_stl(dir / "plain.stl", box);
-  std::string bytes = vgrade::io::read_file(dir / "plain.stl");
+  std::string bytes = vgrade::read_file(dir / "plain.stl");
   const std::string header = "solid exported by a CAD tool that writes this into binary files";
   std::memcpy(bytes.data(), header.data(), header.size());
   write_text(dir / "solid.stl", bytes);
@@ -257,7 +257,7 @@ TEST_CASE("writer replaces a header that would look like ASCII", "[io][mesh_writ
   const auto dir = vgrade::test::scratch_dir("mesh-hdr");
   vgrade::io::write_binary_stl(dir / "x.stl", vgrade::test::make_box({0, 0, 0}, {1, 1, 1}),
                                "solid trouble");
-  const std::string bytes = vgrade::io::read_file(dir / "x.stl");
+  const std::string bytes = vgrade::read_file(dir / "x.stl");
   CHECK(bytes.rfind("solid", 0) != 0);
   CHECK(vgrade::io::read_mesh(dir / "x.stl").faces.size() == 12);
 }
@@ -417,7 +417,7 @@ TEST_CASE("missing file and folder are InputErrors", "[io][mesh_reader]") {
 TEST_CASE("truncating a valid binary STL anywhere is detected", "[io][mesh_reader]") {
   const auto dir = vgrade::test::scratch_dir("mesh-cut");
   vgrade::io::write_binary_stl(dir / "s.stl", test_sphere());
-  const std::string bytes = vgrade::io::read_file(dir / "s.stl");
+  const std::string bytes = vgrade::read_file(dir / "s.stl");
   std::mt19937 rng(20261212);
   std::uniform_int_distribution<std::size_t> cut(1, bytes.size() - 1);
   for (int trial = 0; trial < 20; ++trial) {

@@ -1,0 +1,338 @@
+#include "pipeline/job_runner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "core/error.hpp"
+#include "core/hash.hpp"
+#include "engine/grading.hpp"
+#include "engine/path_planner.hpp"
+#include "engine/slicer.hpp"
+#include "fields/field_set.hpp"
+#include "pipeline/attribution.hpp"
+
+namespace vgrade::pipeline {
+
+namespace {
+
+using io::Job;
+using io::PartRole;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+RegionSettings region_settings_for(const io::Job& job) {
+  const io::ProcessSettings& p = job.process;
+  RegionSettings r;
+  r.bead_width_mm = p.bead_width_mm;
+  r.perimeters = p.perimeters;
+  r.infill_density = p.infill_density;
+  r.infill_angle_deg = p.infill_angle_deg;
+  switch (p.infill_pattern) {
+    case io::InfillPattern::Lines: r.infill_pattern = vgrade::InfillPattern::Lines; break;
+    case io::InfillPattern::Grid: r.infill_pattern = vgrade::InfillPattern::Grid; break;
+    default:
+      throw InputError(job.source.string(), "process.infill_pattern",
+                       "pattern '" + std::string(to_string(p.infill_pattern)) +
+                           "' is not supported by the planner yet (use lines or grid)");
+  }
+  r.top_solid_layers = p.top_solid_layers;
+  r.bottom_solid_layers = p.bottom_solid_layers;
+  r.perimeter_speed_mm_s = p.speeds.perimeter_mm_s;
+  r.infill_speed_mm_s = p.speeds.infill_mm_s;
+  r.skin_speed_mm_s = p.speeds.skin_mm_s;
+  r.travel_speed_mm_s = job.output.gcode.travel_speed_mm_s > 0
+                            ? job.output.gcode.travel_speed_mm_s : r.travel_speed_mm_s;
+  r.min_feature_width_mm = std::min(r.min_feature_width_mm, 0.3 * r.bead_width_mm);
+  r.validate(job.source.string() + ": process");
+  return r;
+}
+
+/// Adapts a FieldSet to the grader's sampler interface: graded channel i samples job
+/// channel `map[i]`.
+class FieldSetSampler : public ChannelSampler {
+ public:
+  FieldSetSampler(const fields::FieldSet& set, std::vector<std::size_t> map)
+      : set_(set), sampler_(set), map_(std::move(map)) {}
+  void sample(std::size_t channel, std::span<const Vec3> points, int layer,
+              std::span<double> out) override {
+    set_.sample(map_[channel], points, layer, out, sampler_);
+  }
+  void jumps(std::size_t channel, Vec3 a, Vec3 b, int layer, std::vector<double>& t) override {
+    set_.section_crossings(map_[channel], a, b, layer, t);
+  }
+  KnownJumps known_jumps(std::size_t channel) override {
+    if (set_.piecewise_constant(map_[channel])) return KnownJumps::ExactAndConstant;
+    return set_.has_sections(map_[channel]) ? KnownJumps::Exact : KnownJumps::None;
+  }
+
+ private:
+  const fields::FieldSet& set_;
+  fields::Sampler sampler_;
+  std::vector<std::size_t> map_;
+};
+
+/// Everything build_field_set depends on: the build part's name, the sections' planes, the
+/// field settings, every channel spec and every placed part's bytes.
+std::string field_set_key(const Job& job, const std::vector<PlacedPart>& parts,
+                          const std::string& build_name, const fields::PlanarSections& sections) {
+  KeyWriter k;
+  k.text(build_name);
+  // Exact sections depend on the layer planes (the parts' bytes are keyed below).
+  for (const auto& [name, layers] : sections.parts) k.text(name);
+  k.bytes(&sections.to_slicing, sizeof sections.to_slicing);
+  for (double z : sections.plane_z) k.number(z);
+  fields::append_key(k, job.sdf);
+  for (const fields::ChannelSpec& c : job.channels) fields::append_key(k, c);
+  for (const PlacedPart& p : parts) append_key(k, p.name, p.mesh);
+  return k.release();
+}
+
+std::size_t build_index_of(const Job& job) {
+  return static_cast<std::size_t>(job.find_part(job.build_part().name));
+}
+
+}  // namespace
+
+SliceOptions slice_options(const Job& job) {
+  SliceOptions slice;
+  slice.layers.layer_height_mm = job.process.layer_height_mm;
+  slice.layers.first_layer_height_mm = job.process.first_layer_height_mm;
+  slice.direction = job.process.slicing_direction;
+  return slice;
+}
+
+LayerStack slice_build(const Job& job, const PlacedPart& build,
+                       std::vector<std::string>* warnings, const ProgressFn& progress) {
+  LayerStack stack =
+      attributed(job, "process", [&] { return slice_mesh(build.mesh, slice_options(job), progress); });
+  if (stack.layers.empty())
+    throw InputError(job.source.string(), part_field(build_index_of(job), "mesh"),
+                     "the build part gives no layers (flat or empty mesh?)");
+  if (warnings && stack.report.open_loops_closed + stack.report.open_loops_dropped > 0)
+    warnings->push_back("build part '" + build.name + "': " +
+                        std::to_string(stack.report.open_loops_closed) + " open loops closed, " +
+                        std::to_string(stack.report.open_loops_dropped) + " dropped");
+  return stack;
+}
+
+ChannelSchema channel_schema(const Job& job) {
+  ChannelSchema schema;
+  for (const fields::ChannelSpec& c : job.channels) schema.add(c.name, c.nominal);
+  if (job.output.gcode.dialect == io::GcodeDialect::DedEsp && schema.index_of("esp") < 0)
+    schema.add("esp", 1.0);
+  return schema;
+}
+
+Toolpaths plan_build(const Job& job, const std::vector<PlacedPart>& parts,
+                     const LayerStack& stack, const ChannelSchema& schema, PlanReport* report) {
+  const RegionSettings region = region_settings_for(job);
+  const SliceOptions slice = slice_options(job);
+  std::vector<SettingsRegion> settings_regions;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (parts[i].role != PartRole::Settings) continue;
+    SettingsRegion r;
+    r.name = parts[i].name;
+    for (Layer& l : slice_mesh_at_layers(parts[i].mesh, stack, slice).layers)
+      r.layers.push_back(std::move(l.polygons));
+    const io::RegionOverrides& o = job.parts[i].settings;
+    r.overrides = {o.infill_density, o.infill_angle_deg, o.perimeters, o.infill.value_or(true)};
+    settings_regions.push_back(std::move(r));
+  }
+  return plan_toolpaths(stack, region, settings_regions, schema, {}, report);
+}
+
+fields::PlanarSections section_planes(const Job& job, const std::vector<PlacedPart>& parts,
+                                      const std::string& build_name, const LayerStack& stack,
+                                      const Toolpaths& planned) {
+  fields::PlanarSections sections;
+  const std::vector<std::string> sectioned =
+      fields::parts_for_sections(job.channels, meshes_by_name(parts), job.sdf, build_name);
+  if (sectioned.empty()) return sections;
+  sections.to_slicing = stack.to_machine.inverse();
+  sections.plane_z.resize(stack.layers.size());
+  for (const LayerToolpaths& l : planned.layers)
+    sections.plane_z.at(static_cast<std::size_t>(l.index)) = l.z_mm - 0.5 * l.height_mm;
+  for (const std::string& name : sectioned) sections.parts[name];  // cut by cut_sections
+  return sections;
+}
+
+void cut_sections(const Job& job, const std::vector<PlacedPart>& parts, const LayerStack& stack,
+                  fields::PlanarSections& sections) {
+  const auto meshes = meshes_by_name(parts);
+  const SliceOptions slice = slice_options(job);
+  for (auto& [name, layers] : sections.parts) {
+    layers.clear();
+    for (Layer& l : slice_mesh_at_layers(*meshes.at(name), stack, slice).layers)
+      layers.push_back(std::move(l.polygons));
+  }
+}
+
+std::shared_ptr<const fields::FieldSet> build_fields(const Job& job,
+                                                     const std::vector<PlacedPart>& parts,
+                                                     const std::string& build_name,
+                                                     const LayerStack& stack,
+                                                     const fields::PlanarSections& planes,
+                                                     JobCache* cache, const ProgressFn& progress) {
+  const auto meshes = meshes_by_name(parts);
+  const auto build = [&] {
+    fields::PlanarSections sections = planes;
+    cut_sections(job, parts, stack, sections);
+    fields::FieldSetOptions options;
+    options.sections = &sections;
+    if (cache) options.build_grid = cache->grid_builder();
+    return attributed(job, "channels", [&] {
+      return fields::build_field_set(job.channels, meshes, job.sdf, build_name, options,
+                                     progress);
+    });
+  };
+  if (!cache) return std::make_shared<const fields::FieldSet>(build());
+  // The key needs only the planes and the parts' bytes: a cached set skips the cutting.
+  return cache->field_set(field_set_key(job, parts, build_name, planes), build);
+}
+
+std::vector<std::size_t> graded_job_channels(const Job& job) {
+  std::vector<std::size_t> graded;
+  for (std::size_t c = 0; c < job.channels.size(); ++c)
+    if (!job.channels[c].fields.empty()) graded.push_back(c);
+  return graded;
+}
+
+Toolpaths grade_build(const Job& job, const Toolpaths& planned,
+                      const fields::FieldSet& field_set, GradeReport* report,
+                      const ProgressFn& progress) {
+  const ChannelSchema& schema = planned.channels;
+  GradeOptions go;
+  std::vector<std::size_t> map;
+  for (std::size_t c : graded_job_channels(job)) {
+    GradedChannel gc;
+    gc.schema_index = static_cast<std::size_t>(schema.index_of(job.channels[c].name));
+    gc.tolerance = job.channels[c].tolerance;
+    gc.lead_mm = job.process.lead_mm;
+    gc.latency_s = job.process.latency_s;
+    gc.ramp_mm = job.process.setpoint_ramp_mm;
+    go.channels.push_back(gc);
+    map.push_back(*field_set.find_channel(job.channels[c].name));
+  }
+  // Sampling resolves the finest grid built; sections need none (their jumps are exact).
+  const double grid_voxel = field_set.finest_grid_voxel_mm();
+  const double finest = grid_voxel > 0.0 ? grid_voxel : job.sdf.voxel_mm;
+  go.sample_step_mm = std::max(1e-3, 0.5 * finest);
+  go.min_segment_mm = job.process.min_segment_mm;
+  go.locate_tolerance_mm = std::min(1e-3, 0.01 * finest);
+  return grade_toolpaths(
+      planned, go,
+      [&field_set, map] { return std::make_unique<FieldSetSampler>(field_set, map); }, report,
+      progress);
+}
+
+double modulated_length_mm(const Job& job, const Toolpaths& graded) {
+  const ChannelSchema& schema = graded.channels;
+  std::vector<std::pair<std::size_t, double>> graded_slots;
+  for (std::size_t c : graded_job_channels(job))
+    graded_slots.emplace_back(static_cast<std::size_t>(schema.index_of(job.channels[c].name)),
+                              job.channels[c].nominal);
+  double length_mm = 0.0;
+  for (const LayerToolpaths& l : graded.layers)
+    for (const Path& p : l.paths) {
+      if (p.kind == PathKind::Travel) continue;
+      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
+        const std::size_t i = p.first + k;
+        const bool off = std::any_of(graded_slots.begin(), graded_slots.end(), [&](const auto& g) {
+          return std::fabs(l.channel(i, g.first) - g.second) > 1e-9;
+        });
+        if (off) length_mm += length(l.points[i + 1] - l.points[i]);
+      }
+    }
+  return length_mm;
+}
+
+void check_job(const Job& job, std::vector<std::string>* warnings) {
+  const std::vector<PlacedPart> parts = load_and_place_parts(job, warnings);
+  const std::size_t build_index = build_index_of(job);
+  const PlacedPart& build = parts[build_index];
+  const std::vector<Layer> plan =
+      attributed(job, "process", [&] { return plan_mesh_layers(build.mesh, slice_options(job)); });
+  if (plan.empty())
+    throw InputError(job.source.string(), part_field(build_index, "mesh"),
+                     "the build part gives no layers (flat or empty mesh?)");
+  // The planner's settings, as a run maps them (a pattern the planner lacks fails here).
+  region_settings_for(job);
+  // Fields: compiled, files read and the voxel budget checked, without building a grid.
+  // Parts a run evaluates from exact sections need no grid (only their names are read here).
+  attributed(job, "channels", [&] {
+    const auto meshes = meshes_by_name(parts);
+    fields::PlanarSections sections;
+    for (const std::string& name :
+         fields::parts_for_sections(job.channels, meshes, job.sdf, build.name))
+      sections.parts[name];
+    fields::FieldSetOptions options;
+    options.sections = &sections;
+    fields::check_field_set(job.channels, meshes, job.sdf, build.name, options, warnings);
+    return 0;
+  });
+}
+
+JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cache) {
+  JobResult result;
+  RunSummary& summary = result.summary;
+  auto t0 = Clock::now();
+  result.parts = load_and_place_parts(job, &summary.warnings, cache);
+  const std::vector<PlacedPart>& parts = result.parts;
+  result.build_index = build_index_of(job);
+  const PlacedPart& build = parts[result.build_index];
+  summary.timings.load_s = seconds_since(t0);
+
+  t0 = Clock::now();
+  result.stack = slice_build(job, build, &summary.warnings, progress);
+  summary.timings.slice_s = seconds_since(t0);
+
+  t0 = Clock::now();
+  result.planned = plan_build(job, parts, result.stack, channel_schema(job), &result.plan);
+  summary.segments_planned = result.planned.segment_count();
+  summary.timings.plan_s = seconds_since(t0);
+
+  if (!graded_job_channels(job).empty()) {
+    t0 = Clock::now();
+    const fields::PlanarSections planes =
+        section_planes(job, parts, build.name, result.stack, result.planned);
+    result.fields = build_fields(job, parts, build.name, result.stack, planes, cache, progress);
+    for (const std::string& w : result.fields->report().warnings) summary.warnings.push_back(w);
+    summary.timings.fields_s = seconds_since(t0);
+
+    t0 = Clock::now();
+    result.graded = grade_build(job, result.planned, *result.fields, &result.grade, progress);
+    summary.timings.grade_s = seconds_since(t0);
+  } else {
+    result.graded = result.planned;
+    result.grade.segments_in = result.grade.segments_out = result.planned.segment_count();
+  }
+  const Toolpaths& graded = result.graded;
+  summary.layers = graded.layers.size();
+  summary.segments_graded = graded.segment_count();
+  summary.deposition_length_mm = graded.deposition_length_mm();
+  summary.modulated_length_mm = modulated_length_mm(job, graded);
+  for (std::size_t c : graded_job_channels(job))
+    result.graded_channels.push_back(job.channels[c].name);
+  return result;
+}
+
+RunSummary run_job(const Job& job, const RunOptions& options) {
+  std::optional<JobCache> cache;
+  if (!options.grid_cache_dir.empty()) cache.emplace(1, options.grid_cache_dir);
+  JobResult result = compute_job(job, options.progress, cache ? &*cache : nullptr);
+  if (cache) {
+    const JobCache::Stats st = cache->stats();
+    result.summary.grid_files_read = st.grid_file_reads;
+    result.summary.grid_files_written = st.grid_file_writes;
+    result.summary.grid_file_errors = st.grid_file_errors;
+  }
+  if (options.write_outputs) write_job_outputs(job, result, options);
+  return result.summary;
+}
+
+}  // namespace vgrade::pipeline

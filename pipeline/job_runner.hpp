@@ -1,0 +1,91 @@
+#pragma once
+/// \file job_runner.hpp
+/// Runs a whole job through its stages (stages.hpp): load and place the parts, slice the build
+/// part, plan its toolpaths, build the fields, grade the toolpaths and write the G-code,
+/// report.json and previews.
+///
+/// Everything is computed before the first file is written, and every file is written under a
+/// temporary name and renamed, so a failing job leaves no partial output.
+
+#include <cstddef>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "core/progress.hpp"
+#include "core/transform.hpp"
+#include "engine/grading.hpp"
+#include "engine/layer_stack.hpp"
+#include "engine/path_planner.hpp"
+#include "engine/toolpath.hpp"
+#include "fields/field_set.hpp"
+#include "io/job_file.hpp"
+#include "pipeline/job_cache.hpp"
+#include "pipeline/stages.hpp"
+
+namespace vgrade::pipeline {
+
+struct RunOptions {
+  std::filesystem::path output_dir;                      ///< created if missing
+  /// Folder of distance grids kept between runs (see JobCache); empty = none.
+  std::filesystem::path grid_cache_dir;
+  bool previews = true;                                  ///< layer and emboss-map PNGs
+  std::size_t max_layer_previews = 12;                   ///< evenly spread over the layers
+  std::optional<std::filesystem::path> export_meshes_dir;///< placed parts as binary STL
+  bool write_outputs = true;                             ///< false: compute only (validate)
+  ProgressFn progress;
+};
+
+/// Stage timings in seconds (wall clock; not written to any file, so outputs stay
+/// byte-identical).
+struct RunTimings {
+  double load_s = 0, slice_s = 0, plan_s = 0, fields_s = 0, grade_s = 0, write_s = 0;
+};
+
+struct RunSummary {
+  std::size_t layers = 0;
+  std::size_t segments_planned = 0;
+  std::size_t segments_graded = 0;
+  double deposition_length_mm = 0.0;
+  double modulated_length_mm = 0.0;
+  std::vector<std::filesystem::path> files;  ///< written, in order
+  std::vector<std::string> warnings;
+  RunTimings timings;
+  /// With RunOptions::grid_cache_dir: grids read from it, written to it, and failed writes.
+  std::size_t grid_files_read = 0, grid_files_written = 0, grid_file_errors = 0;
+};
+
+/// Everything a job computes, before anything is written.
+struct JobResult {
+  std::vector<PlacedPart> parts;  ///< job order
+  std::size_t build_index = 0;
+  LayerStack stack;               ///< the build part's layers
+  Toolpaths planned;              ///< ungraded (nominal values)
+  Toolpaths graded;
+  PlanReport plan;
+  GradeReport grade;
+  std::vector<std::string> graded_channels;  ///< names, in GradeReport::channels order
+  std::shared_ptr<const fields::FieldSet> fields;  ///< null when nothing is graded
+  RunSummary summary;
+};
+
+/// Runs the pure part of a job (load, place, slice, plan, fields, grade). Writes nothing.
+/// With `cache`, meshes and field sets are taken from / added to it.
+JobResult compute_job(const io::Job& job, const ProgressFn& progress = {}, JobCache* cache = nullptr);
+
+/// Writes G-code, report.json, previews (and placed meshes) of a computed job.
+void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& options);
+
+/// Everything a run checks before its heavy work, without slicing, building grids or writing:
+/// meshes load and place, the layer count fits its limit, every channel's fields compile and
+/// their grids fit the voxel budget. Throws InputError naming the job file and key.
+void check_job(const io::Job& job, std::vector<std::string>* warnings);
+
+/// Runs `job` and writes its outputs into options.output_dir.
+RunSummary run_job(const io::Job& job, const RunOptions& options);
+
+}  // namespace vgrade::pipeline

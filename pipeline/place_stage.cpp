@@ -1,0 +1,133 @@
+#include <algorithm>
+
+#include "core/error.hpp"
+#include "engine/part_placement.hpp"
+#include "io/mesh_info.hpp"
+#include "io/mesh_reader.hpp"
+#include "pipeline/attribution.hpp"
+#include "pipeline/stages.hpp"
+
+namespace vgrade::pipeline {
+
+namespace {
+
+using io::Job;
+using io::Part;
+using io::PartRole;
+
+bool boxes_overlap(const BBox3& a, const BBox3& b) {
+  return !(a.empty() || b.empty() || a.max.x < b.min.x || b.max.x < a.min.x ||
+           a.max.y < b.min.y || b.max.y < a.min.y || a.max.z < b.min.z || b.max.z < a.min.z);
+}
+
+LoadedMesh read_and_check_mesh(const std::filesystem::path& path) {
+  LoadedMesh m;
+  io::MeshReadReport rr;
+  m.mesh = io::read_mesh(path, &rr);
+  m.warnings = rr.warnings;
+  for (const std::string& w : io::describe_problems(io::analyze_mesh(m.mesh)))
+    m.warnings.push_back(w);
+  return m;
+}
+
+/// The placement requests of a job's parts over their meshes (file coordinates).
+std::vector<PlacementRequest> placement_requests(const Job& job,
+                                                 const std::vector<TriangleMesh>& meshes) {
+  const std::vector<Affine3> world = io::placed_transforms(job);
+  std::vector<PlacementRequest> requests(job.parts.size());
+  for (std::size_t i = 0; i < job.parts.size(); ++i) {
+    const Part& part = job.parts[i];
+    PlacementRequest& r = requests[i];
+    r.mesh = &meshes[i];
+    r.world = world[i];
+    io::PartTransform shape = part.transform;
+    shape.translate_mm = {};
+    r.shape = shape.matrix();
+    if (!part.place) continue;
+    const int onto = job.find_part(part.place->onto);
+    if (onto < 0)
+      throw InputError(job.source.string(), part_field(i, "place.onto"),
+                       "no part named '" + part.place->onto + "'");
+    SurfacePlacement on;
+    on.target = static_cast<std::size_t>(onto);
+    on.point = part.place->point;
+    on.ray_origin = part.place->ray_origin;
+    on.ray_direction = part.place->ray_direction;
+    on.embed_depth_mm = part.place->embed_depth_mm;
+    r.onto = on;
+  }
+  return requests;
+}
+
+}  // namespace
+
+std::map<std::string, const TriangleMesh*> meshes_by_name(const std::vector<PlacedPart>& parts) {
+  std::map<std::string, const TriangleMesh*> meshes;
+  for (const PlacedPart& p : parts) meshes[p.name] = &p.mesh;
+  return meshes;
+}
+
+std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::string>* warnings,
+                                             JobCache* cache) {
+  std::vector<TriangleMesh> meshes(job.parts.size());
+  for (std::size_t i = 0; i < job.parts.size(); ++i) {
+    const auto load = [&] {
+      return attributed(job, part_field(i, "mesh"),
+                        [&] { return read_and_check_mesh(job.parts[i].mesh); });
+    };
+    std::vector<std::string> mesh_warnings;
+    if (cache) {
+      const auto loaded = cache->mesh(job.parts[i].mesh, load);
+      meshes[i] = loaded->mesh;
+      mesh_warnings = loaded->warnings;
+    } else {
+      LoadedMesh m = load();
+      meshes[i] = std::move(m.mesh);
+      mesh_warnings = std::move(m.warnings);
+    }
+    if (warnings)
+      for (const std::string& w : mesh_warnings)
+        warnings->push_back(job.parts[i].mesh.string() + ": " + w);
+  }
+  std::vector<PlacedMesh> placed;
+  try {
+    placed = place_parts(placement_requests(job, meshes));
+  } catch (const PlacementError& e) {
+    const Part& part = job.parts[e.part()];
+    const std::string onto = part.place ? part.place->onto : std::string();
+    switch (e.fault()) {
+      case PlacementFault::Cycle:
+        throw InputError(job.source.string(), part_field(e.part(), "place.onto"),
+                         "placement cycle through part '" + part.name + "'");
+      case PlacementFault::RayMisses:
+        throw InputError(job.source.string(), part_field(e.part(), "place.ray"),
+                         "the ray misses part '" + onto + "'");
+      case PlacementFault::NoSurface:
+        throw InputError(job.source.string(), part_field(e.part(), "place"),
+                         "part '" + onto + "' has no surface to place onto");
+    }
+    throw;
+  }
+  std::vector<PlacedPart> parts(job.parts.size());
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    parts[i].name = job.parts[i].name;
+    parts[i].role = job.parts[i].role;
+    parts[i].transform = placed[i].transform;
+    parts[i].mesh = std::move(placed[i].mesh);
+  }
+  // A child or settings part that misses the build part can only be a mistake.
+  const Part& build = job.build_part();
+  const int b = job.find_part(build.name);
+  const BBox3 build_box = parts[static_cast<std::size_t>(b)].mesh.bbox();
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (parts[i].role != PartRole::Child && parts[i].role != PartRole::Settings) continue;
+    if (!boxes_overlap(parts[i].mesh.bbox(), build_box))
+      throw InputError(job.source.string(), part_field(i),
+                       std::string(io::to_string(parts[i].role)) + " part '" + parts[i].name +
+                           "' does not touch build part '" + build.name +
+                           "' (their bounding boxes do not overlap); check its transform");
+  }
+  return parts;
+}
+
+}  // namespace vgrade::pipeline

@@ -1,0 +1,197 @@
+#include "pipeline/run_report.hpp"
+
+#include <cmath>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "core/format.hpp"
+
+namespace vgrade::pipeline {
+
+// The job and sweep types of the file formats this stage reads.
+using namespace vgrade::io;
+
+namespace {
+
+using ordered_json = nlohmann::ordered_json;
+
+double r6(double v) {
+  const double r = std::nearbyint(v * 1e6) / 1e6;
+  return r == 0.0 ? 0.0 : r;
+}
+
+int decimals_for(double tolerance) {
+  if (!(tolerance > 0.0)) return 6;
+  return std::clamp(static_cast<int>(std::ceil(-std::log10(tolerance))), 0, 6);
+}
+
+struct ChannelTally {
+  double min = INFINITY, max = -INFINITY;
+  std::size_t segments = 0, modulated_segments = 0;
+  double length = 0.0, modulated_length = 0.0;
+  std::map<std::string, double> length_by_value;
+};
+
+void tally_layer(const LayerToolpaths& l, std::size_t channel, double nominal, int decimals,
+                 ChannelTally& t) {
+  for (const Path& p : l.paths) {
+    if (p.kind == PathKind::Travel) continue;
+    for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
+      const std::size_t i = p.first + k;
+      const double v = l.channel(i, channel);
+      const double len = length(l.points[i + 1] - l.points[i]);
+      t.min = std::min(t.min, v);
+      t.max = std::max(t.max, v);
+      ++t.segments;
+      t.length += len;
+      if (std::fabs(v - nominal) > 1e-9) {
+        ++t.modulated_segments;
+        t.modulated_length += len;
+      }
+      t.length_by_value[format_fixed(v, decimals)] += len;
+    }
+  }
+}
+
+ordered_json tally_json(const ChannelTally& t) {
+  ordered_json j;
+  j["min"] = t.segments ? r6(t.min) : 0.0;
+  j["max"] = t.segments ? r6(t.max) : 0.0;
+  j["segments"] = t.segments;
+  j["modulated_segments"] = t.modulated_segments;
+  j["modulated_length_mm"] = r6(t.modulated_length);
+  ordered_json by_value = ordered_json::object();
+  for (const auto& [value, len] : t.length_by_value) by_value[value] = r6(len);
+  j["length_mm_by_value"] = by_value;
+  return j;
+}
+
+}  // namespace
+
+std::string run_report_json(const RunReportInput& in) {
+  ordered_json j;
+  j["generator"] = "vgrade";
+  j["job"] = in.job.name;
+  j["dialect"] = std::string(to_string(in.job.output.gcode.dialect));
+  j["layers"] = in.graded.layers.size();
+  j["segments_planned"] = in.planned.segment_count();
+  j["segments_graded"] = in.graded.segment_count();
+  j["deposition_length_mm"] = r6(in.graded.deposition_length_mm());
+  j["slice"] = {{"open_loops_closed", in.stack.report.open_loops_closed},
+                {"open_loops_dropped", in.stack.report.open_loops_dropped},
+                {"degenerate_faces", in.stack.report.degenerate_faces}};
+  j["plan"] = {{"outer_loops", in.plan.outer_loops},       {"inset_loops", in.plan.inset_loops},
+               {"thin_regions", in.plan.thin_regions},     {"skeleton_paths", in.plan.skeleton_paths},
+               {"skin_paths", in.plan.skin_paths},         {"infill_paths", in.plan.infill_paths},
+               {"travel_paths", in.plan.travel_paths},     {"skin_layers", in.plan.skin_layers},
+               {"dropped_paths", in.plan.dropped_paths}};
+
+  // Paths per settings region (Path::region: 0 = the build's own settings, r = the r-th
+  // settings part in file order), counted on the planned toolpaths.
+  {
+    std::vector<std::string> names{"build"};
+    for (const Part& p : in.job.parts)
+      if (p.role == PartRole::Settings) names.push_back(p.name);
+    std::vector<std::size_t> paths(names.size(), 0), infill(names.size(), 0);
+    std::vector<double> infill_mm(names.size(), 0.0), deposition_mm(names.size(), 0.0);
+    for (const LayerToolpaths& l : in.planned.layers)
+      for (const Path& p : l.paths) {
+        if (p.kind == PathKind::Travel || p.region >= names.size()) continue;
+        double len = 0.0;
+        for (std::uint32_t k = 0; k + 1 < p.count; ++k)
+          len += length(l.points[p.first + k + 1] - l.points[p.first + k]);
+        ++paths[p.region];
+        deposition_mm[p.region] += len;
+        if (p.kind == PathKind::Infill) {
+          ++infill[p.region];
+          infill_mm[p.region] += len;
+        }
+      }
+    ordered_json regions = ordered_json::array();
+    for (std::size_t r = 0; r < names.size(); ++r)
+      regions.push_back({{"region", r},
+                         {"name", names[r]},
+                         {"paths", paths[r]},
+                         {"infill_paths", infill[r]},
+                         {"deposition_length_mm", r6(deposition_mm[r])},
+                         {"infill_length_mm", r6(infill_mm[r])}});
+    j["regions"] = regions;
+  }
+
+  // How each part a field reads was evaluated (no timings: the report is deterministic).
+  if (in.fields) {
+    ordered_json grids = ordered_json::array(), sections = ordered_json::array();
+    for (const fields::SdfBuildReport& g : in.fields->sdfs)
+      grids.push_back({{"part", g.mesh},
+                       {"voxel_mm", r6(g.voxel_mm)},
+                       {"exterior_band_mm", r6(g.exterior_band_mm)},
+                       {"interior_band_mm", r6(g.interior_band_mm)},
+                       {"active_voxels", g.active_voxels},
+                       {"sign", g.sign == fields::SignMethod::FloodFill ? "flood-fill" : "ray-vote"},
+                       {"distances", g.exact_distances ? "nearest-triangle" : "trilinear"}});
+    for (const fields::SectionReport& s : in.fields->sections)
+      sections.push_back({{"part", s.mesh}, {"layers", s.layers}, {"edges", s.edges}});
+    j["fields"] = {{"grids", grids}, {"exact_sections", sections}};
+  }
+
+  const ChannelSchema& schema = in.graded.channels;
+  std::vector<int> decimals(schema.size(), 2);
+  for (std::size_t c = 0; c < schema.size(); ++c)
+    for (const auto& spec : in.job.channels)
+      if (spec.name == schema.names[c]) decimals[c] = decimals_for(spec.tolerance);
+
+  std::vector<ChannelTally> totals(schema.size());
+  ordered_json layers = ordered_json::array();
+  for (const LayerToolpaths& l : in.graded.layers) {
+    ordered_json lj;
+    lj["index"] = l.index;
+    lj["z_mm"] = r6(l.z_mm);
+    lj["segments"] = l.segment_count();
+    lj["deposition_length_mm"] = r6(l.deposition_length_mm());
+    ordered_json ch = ordered_json::object();
+    for (std::size_t c = 0; c < schema.size(); ++c) {
+      ChannelTally t;
+      tally_layer(l, c, schema.nominal[c], decimals[c], t);
+      ch[schema.names[c]] = tally_json(t);
+      ChannelTally& tot = totals[c];
+      tot.min = std::min(tot.min, t.min);
+      tot.max = std::max(tot.max, t.max);
+      tot.segments += t.segments;
+      tot.modulated_segments += t.modulated_segments;
+      tot.length += t.length;
+      tot.modulated_length += t.modulated_length;
+      for (const auto& [v, len] : t.length_by_value) tot.length_by_value[v] += len;
+    }
+    lj["channels"] = ch;
+    layers.push_back(lj);
+  }
+
+  ordered_json channels = ordered_json::object();
+  for (std::size_t c = 0; c < schema.size(); ++c) {
+    ordered_json cj = tally_json(totals[c]);
+    cj["nominal"] = r6(schema.nominal[c]);
+    cj["modulated_fraction"] =
+        totals[c].length > 0 ? r6(totals[c].modulated_length / totals[c].length) : 0.0;
+    std::size_t layers_modulated = 0;
+    for (const auto& lj : layers)
+      if (lj["channels"][schema.names[c]]["modulated_segments"].get<std::size_t>() > 0)
+        ++layers_modulated;
+    cj["layers_modulated"] = layers_modulated;
+    for (std::size_t g = 0; g < in.graded_channels.size() && g < in.grade.channels.size(); ++g) {
+      if (in.graded_channels[g] != schema.names[c]) continue;
+      const ChannelGradeStats& s = in.grade.channels[g];
+      cj["grading"] = {{"pieces", s.pieces},
+                       {"uniform_pieces", s.uniform_pieces},
+                       {"merged_short", s.merged_short},
+                       {"max_deviation", r6(s.max_deviation)}};
+    }
+    channels[schema.names[c]] = cj;
+  }
+  j["channels"] = channels;
+  j["per_layer"] = layers;
+  j["warnings"] = in.warnings;
+  return j.dump(2) + "\n";
+}
+
+}  // namespace vgrade::pipeline

@@ -1,0 +1,35 @@
+#pragma once
+/// \file run_report.hpp
+/// report.json of a run: per job, per layer and per channel figures (segment counts, value
+/// ranges, path length per value, emboss coverage). Deterministic: no timings, no paths of the
+/// machine it ran on, numbers rounded to 6 decimals.
+
+#include <string>
+#include <vector>
+
+#include "engine/grading.hpp"
+#include "engine/layer_stack.hpp"
+#include "engine/path_planner.hpp"
+#include "engine/toolpath.hpp"
+#include "fields/field_set.hpp"
+#include "io/job_file.hpp"
+
+namespace vgrade::pipeline {
+
+struct RunReportInput {
+  const io::Job& job;
+  const LayerStack& stack;
+  const Toolpaths& planned;
+  const Toolpaths& graded;
+  const PlanReport& plan;
+  const GradeReport& grade;
+  const std::vector<std::string>& warnings;
+  std::vector<std::string> graded_channels;  ///< names, in GradeReport::channels order
+  /// How the fields were evaluated: grids built and parts cut into exact sections.
+  const fields::FieldSetReport* fields = nullptr;
+};
+
+/// The report as JSON text (2-space indent, keys in a fixed order, trailing newline).
+std::string run_report_json(const RunReportInput& input);
+
+}  // namespace vgrade::pipeline

@@ -1,0 +1,148 @@
+#include "render/colormap.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "core/format.hpp"
+
+namespace vgrade::render {
+
+namespace {
+
+struct Anchor {
+  double t;
+  double r, g, b;  // 0..1
+};
+
+// matplotlib viridis (CC0), entries 0, 16, 32, ..., 240 and 255 of 256; t = index / 255.
+constexpr std::array<Anchor, 17> kViridis = {{
+    {0.0 / 255, 0.267004, 0.004874, 0.329415},
+    {16.0 / 255, 0.282327, 0.094955, 0.417331},
+    {32.0 / 255, 0.278826, 0.175490, 0.483397},
+    {48.0 / 255, 0.258965, 0.251537, 0.524736},
+    {64.0 / 255, 0.229739, 0.322361, 0.545706},
+    {80.0 / 255, 0.199430, 0.387607, 0.554642},
+    {96.0 / 255, 0.172719, 0.448791, 0.557885},
+    {112.0 / 255, 0.149039, 0.508051, 0.557250},
+    {128.0 / 255, 0.127568, 0.566949, 0.550556},
+    {144.0 / 255, 0.120638, 0.625828, 0.533488},
+    {160.0 / 255, 0.157851, 0.683765, 0.501686},
+    {176.0 / 255, 0.246070, 0.738910, 0.452024},
+    {192.0 / 255, 0.369214, 0.788888, 0.382914},
+    {208.0 / 255, 0.515992, 0.831158, 0.294279},
+    {224.0 / 255, 0.678489, 0.863742, 0.189503},
+    {240.0 / 255, 0.845561, 0.887322, 0.099702},
+    {255.0 / 255, 0.993248, 0.906157, 0.143936},
+}};
+
+// Moreland's cool-to-warm diverging map (8-bit anchors at t = k/8).
+constexpr std::array<Anchor, 9> kCoolWarm = {{
+    {0.000, 59 / 255.0, 76 / 255.0, 192 / 255.0},
+    {0.125, 98 / 255.0, 130 / 255.0, 234 / 255.0},
+    {0.250, 141 / 255.0, 176 / 255.0, 254 / 255.0},
+    {0.375, 184 / 255.0, 208 / 255.0, 249 / 255.0},
+    {0.500, 221 / 255.0, 221 / 255.0, 221 / 255.0},
+    {0.625, 245 / 255.0, 196 / 255.0, 173 / 255.0},
+    {0.750, 244 / 255.0, 154 / 255.0, 123 / 255.0},
+    {0.875, 222 / 255.0, 96 / 255.0, 77 / 255.0},
+    {1.000, 180 / 255.0, 4 / 255.0, 38 / 255.0},
+}};
+
+template <std::size_t N>
+Rgb sample(const std::array<Anchor, N>& table, double t) {
+  if (!(t > 0.0)) t = 0.0;  // also NaN
+  if (t > 1.0) t = 1.0;
+  std::size_t k = 1;
+  while (k < N - 1 && table[k].t < t) ++k;
+  const Anchor& a = table[k - 1];
+  const Anchor& b = table[k];
+  const double u = (t - a.t) / (b.t - a.t);
+  auto channel = [&](double x, double y) {
+    return static_cast<std::uint8_t>(std::lround(std::clamp(x + (y - x) * u, 0.0, 1.0) * 255.0));
+  };
+  return {channel(a.r, b.r), channel(a.g, b.g), channel(a.b, b.b)};
+}
+
+// Signed scales label positive ticks with '+', so they cannot be mistaken for the tick marks.
+std::string tick_label(const ColorScale& scale, double v, int decimals) {
+  std::string s = format_fixed(v, std::clamp(decimals, 0, 9));
+  if (scale.min_value < 0 && s.front() != '-' && s.find_first_not_of("0.") != std::string::npos)
+    s.insert(s.begin(), '+');
+  return s;
+}
+
+// Tick mark from the bar's right edge, then a gap, then the label.
+constexpr int kTickLength = 3;
+constexpr int kLabelOffset = kTickLength + 4;
+
+}  // namespace
+
+Rgb viridis(double t) { return sample(kViridis, t); }
+Rgb diverging(double t) { return sample(kCoolWarm, t); }
+
+double ColorScale::position(double value) const {
+  const double span = max_value - min_value;
+  if (!(std::fabs(span) > 0) || !std::isfinite(span)) return 0.5;
+  return std::clamp((value - min_value) / span, 0.0, 1.0);
+}
+
+Rgb ColorScale::operator()(double value) const {
+  if (std::isnan(value)) return nan_color;
+  const double t = position(value);
+  return map == Colormap::Viridis ? viridis(t) : diverging(t);
+}
+
+ColorScale signed_distance_scale(double max_abs_mm) {
+  ColorScale s;
+  s.map = Colormap::Diverging;
+  const double m = std::fabs(max_abs_mm) > 0 ? std::fabs(max_abs_mm) : 1.0;
+  s.min_value = -m;
+  s.max_value = m;
+  return s;
+}
+
+int legend_width_px(const ColorScale& scale, const LegendOptions& options) {
+  const int ticks = std::max(options.ticks, 2);
+  int widest = 0;
+  for (int i = 0; i < ticks; ++i) {
+    const double v = scale.min_value + (scale.max_value - scale.min_value) * i / (ticks - 1);
+    widest = std::max(
+        widest, Canvas::text_width(tick_label(scale, v, options.decimals), options.font_scale));
+  }
+  const int bar_and_ticks = options.bar_width_px + kLabelOffset;
+  return std::max(bar_and_ticks + widest, Canvas::text_width(options.label, options.font_scale));
+}
+
+void draw_legend(Canvas& canvas, int x, int y, int height_px, const ColorScale& scale,
+                 const LegendOptions& options) {
+  if (height_px < 2) return;
+  const int ticks = std::max(options.ticks, 2);
+  const int fs = std::max(options.font_scale, 1);
+  const int bar_w = std::max(options.bar_width_px, 1);
+  // Row r (0 = top) shows the value at the centre of its span, top = max.
+  for (int r = 0; r < height_px; ++r) {
+    const double t = 1.0 - (r + 0.5) / height_px;
+    const double v = scale.min_value + (scale.max_value - scale.min_value) * t;
+    canvas.fill_rect(x, y + r, x + bar_w, y + r + 1, scale(v));
+  }
+  // Frame.
+  const Rgb ink = options.text_color;
+  canvas.fill_rect(x - 1, y - 1, x + bar_w + 1, y, ink);
+  canvas.fill_rect(x - 1, y + height_px, x + bar_w + 1, y + height_px + 1, ink);
+  canvas.fill_rect(x - 1, y - 1, x, y + height_px + 1, ink);
+  canvas.fill_rect(x + bar_w, y - 1, x + bar_w + 1, y + height_px + 1, ink);
+  const int glyph_h = Canvas::kGlyphHeight * fs;
+  for (int i = 0; i < ticks; ++i) {
+    const double t = static_cast<double>(i) / (ticks - 1);
+    const double v = scale.min_value + (scale.max_value - scale.min_value) * t;
+    const int ty = y + static_cast<int>(std::lround((1.0 - t) * (height_px - 1)));
+    canvas.fill_rect(x + bar_w + 1, ty, x + bar_w + 1 + kTickLength, ty + 1, ink);
+    canvas.draw_text(x + bar_w + kLabelOffset, ty - glyph_h / 2,
+                     tick_label(scale, v, options.decimals), ink, fs);
+  }
+  if (!options.label.empty())
+    canvas.draw_text(x, y - 3 - glyph_h - glyph_h / 2, options.label, ink, fs);
+}
+
+}  // namespace vgrade::render
