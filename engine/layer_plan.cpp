@@ -12,9 +12,9 @@ namespace {
 /// Above this a "layer height that fits" is no advice: the part's size is what is wrong.
 constexpr double kMaxSensibleLayerMm = 10.0;
 
-void require_positive(double value, const char* field) {
+void require_positive(double value, Param param) {
   if (!std::isfinite(value) || value <= 0.0)
-    throw InputError("", field,
+    throw InputError(param, "",
                      "must be a positive number of millimetres, got " +
                          (std::isfinite(value) ? format_fixed(value, 6) : std::string("NaN/inf")));
 }
@@ -22,9 +22,9 @@ void require_positive(double value, const char* field) {
 }  // namespace
 
 void validate(const LayerPlanOptions& options) {
-  require_positive(options.layer_height_mm, "--layer-height");
+  require_positive(options.layer_height_mm, Param::LayerHeight);
   if (options.first_layer_height_mm)
-    require_positive(*options.first_layer_height_mm, "--first-layer-height");
+    require_positive(*options.first_layer_height_mm, Param::FirstLayerHeight);
 }
 
 std::vector<Layer> plan_layers(double z_min, double z_max, const LayerPlanOptions& options) {
@@ -45,7 +45,7 @@ std::vector<Layer> plan_layers(double z_min, double z_max, const LayerPlanOption
             ? "a layer height of at least " + format_fixed(fitting_h, 6) + " mm fits"
             : "the part is " + format_g(extent) +
                   " mm tall along the slicing direction: check the mesh's units and scale";
-    throw InputError("", "--layer-height",
+    throw InputError(Param::LayerHeight, "",
                      "would need " + format_g(count_d) + " layers for an extent of " +
                          format_g(extent) + " mm (limit " + std::to_string(options.max_layers) +
                          "); " + advice);

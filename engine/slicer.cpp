@@ -311,8 +311,8 @@ LayerResult slice_one_plane(const SliceMesh& sm, std::span<const std::uint32_t> 
   return result;
 }
 
-void require(bool ok, const char* field, const std::string& message) {
-  if (!ok) throw InputError("", field, message);
+void require(bool ok, Param param, const std::string& message) {
+  if (!ok) throw InputError(param, "", message);
 }
 
 }  // namespace
@@ -321,8 +321,8 @@ void validate(const SliceOptions& options) {
   validate(options.layers);
   const Vec3 d = options.direction;
   require(std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.z) && length(d) > 1e-12,
-          "--direction", "must be a non-zero vector x,y,z");
-  require(std::isfinite(options.close_gap_mm) && options.close_gap_mm >= 0.0, "--close-gap",
+          Param::SlicingDirection, "must be a non-zero vector x,y,z");
+  require(std::isfinite(options.close_gap_mm) && options.close_gap_mm >= 0.0, Param::CloseGap,
           "must be a non-negative number of millimetres");
 }
 
@@ -427,7 +427,7 @@ LayerStack slice_mesh(const TriangleMesh& mesh, const SliceOptions& options,
 
 LayerStack slice_mesh_at_layers(const TriangleMesh& mesh, const LayerStack& parent,
                                 const SliceOptions& options, const ProgressFn& progress) {
-  require(std::isfinite(options.close_gap_mm) && options.close_gap_mm >= 0.0, "--close-gap",
+  require(std::isfinite(options.close_gap_mm) && options.close_gap_mm >= 0.0, Param::CloseGap,
           "must be a non-negative number of millimetres");
   LayerStack stack;
   stack.to_machine = parent.to_machine;

@@ -715,9 +715,9 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
   // Band widths per mesh (voxels, at the mesh's own voxel size), widened to cover ramp ranges
   // and blends, then the budget over all grids before any is allocated.
   const double h = settings.voxel_mm;
-  if (!(h > 0.0)) throw InputError("", "sdf.voxel_mm", "must be positive");
+  if (!(h > 0.0)) throw InputError(Param::VoxelSize, "", "must be positive");
   for (const auto& [name, v] : settings.mesh_voxel_mm)
-    if (!(v > 0.0)) throw InputError("", "parts." + name + ".voxel_mm", "must be positive");
+    if (!(v > 0.0)) throw InputError(Param::PartVoxelSize, name, "must be positive");
   const bool widen = options.widen_bands;
   auto& bands = prep.bands;
   for (const auto& [name, n] : needs) {
@@ -767,7 +767,7 @@ PreparedFields prepare_fields(const std::vector<ChannelSpec>& channels,
     const double fit = h * hi;
     const double mag = std::pow(10.0, std::floor(std::log10(fit)) - 1.0);
     const bool overrides = !settings.mesh_voxel_mm.empty();
-    throw InputError("", "sdf.voxel_mm",
+    throw InputError(Param::VoxelSize, "",
                      "distance grids need about " + std::to_string(total) + " voxels at voxel_mm " +
                          std::to_string(h) + " (largest: mesh '" + biggest + "', " +
                          std::to_string(most) + " at voxel_mm " +

@@ -1,10 +1,12 @@
 #pragma once
 // Sub-command registration for the vgrade executable. Each command lives in its own
 // cmd_<name>.cpp and adds itself to the CLI11 app; its callback sets `exit_code`.
-// Errors are thrown (vgrade::InputError → exit 2, anything else → 3) and reported by main.
+// Errors are thrown (vgrade::InputError → exit 2, vgrade::Cancelled → 130, anything else → 3)
+// and reported by main.
 
 #include <CLI/CLI.hpp>
 
+#include "core/error.hpp"
 #include "core/progress.hpp"
 
 namespace vgrade::cli {
@@ -24,8 +26,18 @@ void add_slice_command(CLI::App& app, Context& ctx);
 void add_batch_command(CLI::App& app, Context& ctx);
 
 
-/// A progress display on stderr: active when stderr is a terminal or `force` is set.
+/// A progress display on stderr: active when stderr is a terminal or `force` is set. It
+/// cancels the work it watches (Cancelled, exit 130, nothing written) after SIGINT or SIGTERM
+/// once cancel_on_interrupt() has run.
 ProgressFn terminal_progress(bool force = false);
+
+/// From now on SIGINT and SIGTERM cancel the running command cleanly (a second one ends the
+/// process at once).
+void cancel_on_interrupt();
+
+/// The error as the user typed it: a library parameter that no job key names (it reached the
+/// command line's values directly, as `slice` passes them) is named by its flag.
+std::string as_typed(const InputError& e);
 
 /// Prints a warning line to stderr ("vgrade: warning: ...").
 void warn(const std::string& message);

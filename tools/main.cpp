@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   vgrade::cli::add_slice_command(app, ctx);
   vgrade::cli::add_batch_command(app, ctx);
 
+  vgrade::cli::cancel_on_interrupt();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -36,8 +37,11 @@ int main(int argc, char** argv) {
     app.exit(e);
     return 2;
   } catch (const vgrade::InputError& e) {
-    std::cerr << "vgrade: error: " << e.what() << "\n";
+    std::cerr << "vgrade: error: " << vgrade::cli::as_typed(e) << "\n";
     return 2;
+  } catch (const vgrade::Cancelled& e) {
+    std::cerr << "vgrade: " << e.what() << " (nothing was written)\n";
+    return 130;
   } catch (const vgrade::InternalError& e) {
     std::cerr << "vgrade: internal error (please report): " << e.what() << "\n";
     return 3;

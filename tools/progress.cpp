@@ -1,6 +1,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <mutex>
 #include <string>
@@ -9,8 +10,23 @@
 
 namespace vgrade::cli {
 
+namespace {
+volatile std::sig_atomic_t g_interrupted = 0;
+
+extern "C" void on_interrupt(int sig) {
+  g_interrupted = 1;
+  std::signal(sig, SIG_DFL);  // a second Ctrl-C ends the process at once
+}
+}  // namespace
+
+void cancel_on_interrupt() {
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+}
+
 ProgressFn terminal_progress(bool force) {
-  if (!force && !::isatty(STDERR_FILENO)) return {};
+  if (!force && !::isatty(STDERR_FILENO))
+    return [](std::string_view, double) { return g_interrupted == 0; };
   struct State {
     std::mutex mutex;
     std::string stage;
@@ -23,6 +39,7 @@ ProgressFn terminal_progress(bool force) {
     std::lock_guard<std::mutex> lock(state->mutex);
     const auto now = std::chrono::steady_clock::now();
     const bool changed_stage = stage != state->stage;
+    if (g_interrupted) return false;
     if (!changed_stage && percent == state->percent) return true;
     if (!changed_stage && percent < 100 && now - state->last < std::chrono::milliseconds(100))
       return true;
@@ -38,6 +55,21 @@ ProgressFn terminal_progress(bool force) {
     std::fflush(stderr);
     return true;
   };
+}
+
+std::string as_typed(const InputError& e) {
+  const char* flag = nullptr;
+  switch (e.param()) {
+    case Param::LayerHeight: flag = "--layer-height"; break;
+    case Param::FirstLayerHeight: flag = "--first-layer-height"; break;
+    case Param::SlicingDirection: flag = "--direction"; break;
+    case Param::CloseGap: flag = "--close-gap"; break;
+    case Param::VoxelSize:
+    case Param::PartVoxelSize:
+    case Param::None: break;
+  }
+  if (!flag || !e.source().empty()) return e.what();
+  return InputError("", flag, e.message()).what();
 }
 
 void warn(const std::string& message) {

@@ -48,27 +48,30 @@ TEST_CASE("thin and flat extents", "[engine][layer_plan]") {
   CHECK(plan_layers(-7.8e-8, 48.0, LayerPlanOptions{}).size() == 240);  // Benchy's extent
 }
 
-TEST_CASE("bad heights throw InputError naming the option", "[engine][layer_plan]") {
+TEST_CASE("bad heights throw InputError naming the parameter, not a flag or a key",
+          "[engine][layer_plan]") {
   auto field_of = [](const LayerPlanOptions& opt) {
     try {
       plan_layers(0.0, 10.0, opt);
     } catch (const InputError& e) {
-      return e.field();
+      if (e.param() == Param::LayerHeight) return std::string("layer height");
+      if (e.param() == Param::FirstLayerHeight) return std::string("first layer height");
+      return "unexpected " + e.field();
     }
     return std::string("none");
   };
   LayerPlanOptions opt;
   opt.layer_height_mm = 0.0;
-  CHECK(field_of(opt) == "--layer-height");
+  CHECK(field_of(opt) == "layer height");
   opt.layer_height_mm = -0.2;
-  CHECK(field_of(opt) == "--layer-height");
+  CHECK(field_of(opt) == "layer height");
   opt.layer_height_mm = std::numeric_limits<double>::quiet_NaN();
-  CHECK(field_of(opt) == "--layer-height");
+  CHECK(field_of(opt) == "layer height");
   opt.layer_height_mm = 0.2;
   opt.first_layer_height_mm = -0.1;
-  CHECK(field_of(opt) == "--first-layer-height");
+  CHECK(field_of(opt) == "first layer height");
   opt.first_layer_height_mm = 0.3;
   CHECK(field_of(opt) == "none");
   opt.layer_height_mm = 1e-9;  // 1e10 layers
-  CHECK(field_of(opt) == "--layer-height");
+  CHECK(field_of(opt) == "layer height");
 }

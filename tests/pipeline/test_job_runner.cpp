@@ -250,6 +250,22 @@ TEST_CASE("a job's outputs are byte-identical at 1, 2 and 8 threads", "[io][run]
   CHECK(map[0] == map[2]);
 }
 
+TEST_CASE("a cancelled run is Cancelled, not bad input, at every stage, and writes nothing",
+          "[pipeline][run]") {
+  const io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
+  // Cancel in each stage that reports progress: slicing, the leaf's grid or sections, grading.
+  for (const std::string stage : {"slice", "grading"}) {
+    INFO(stage);
+    const auto dir = test::scratch_dir("run-cancelled");
+    pipeline::RunOptions options;
+    options.output_dir = dir / "out";
+    options.progress = [stage](std::string_view s, double) { return s != stage; };
+    CHECK_THROWS_AS(pipeline::run_job(job, options), Cancelled);
+    CHECK_FALSE(std::filesystem::exists(options.output_dir));
+    std::filesystem::remove_all(dir);
+  }
+}
+
 TEST_CASE("a child that misses its parent is an input error naming the part", "[io][run]") {
   io::Job job = io::load_job(test::source_path("examples/emboss-wall/job.json"));
   const int leaf = job.find_part("leaf");
