@@ -124,6 +124,7 @@ struct LayerEmitter {
   bool has_position = false;
 
   std::uint32_t region = 0;  // Path::region of the paths emitted next
+  double first_layer_speed_mm_s = 0.0;  // > 0: every deposition path's speed (layer 0)
 
   void emit(const OrderablePath& p, PathKind kind, double speed) {
     if (travel && has_position && !(position == p.points.front())) {
@@ -146,6 +147,7 @@ struct LayerEmitter {
   }
 
   void emit_group(std::vector<OrderablePath> group, PathKind kind, double speed) {
+    if (first_layer_speed_mm_s > 0.0) speed = first_layer_speed_mm_s;
     Vec2 at = position;
     for (const OrderablePath& p : order_nearest_neighbour(std::move(group), at)) emit(p, kind, speed);
   }
@@ -198,6 +200,7 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
   const bool grid = s.infill_pattern == InfillPattern::Grid;
 
   LayerEmitter em{out, s, nominal, options.travel, report, start, false};
+  if (layer.index == 0) em.first_layer_speed_mm_s = s.first_layer_speed_mm_s;
   std::vector<bool> done(g.islands.size(), false);
   bool any_skin = false;
   for (std::size_t step = 0; step < g.islands.size(); ++step) {
@@ -235,7 +238,7 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
         if (l.level == lv) group.push_back({l.ring, {}, true});
       const std::size_t n = group.size();
       em.emit_group(std::move(group), lv == 0 ? PathKind::OuterPerimeter : PathKind::Inset,
-                    s.perimeter_speed_mm_s);
+                    lv == 0 ? s.outer_perimeter_speed_mm_s : s.perimeter_speed_mm_s);
       (lv == 0 ? report.outer_loops : report.inset_loops) += n;
     }
     if (!ig.perimeters.thin_area.empty()) report.thin_regions += ig.perimeters.thin_area.size();

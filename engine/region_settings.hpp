@@ -36,10 +36,13 @@ struct RegionSettings {
   bool zigzag = true;                 ///< connect neighbouring raster lines along the boundary
   bool outer_perimeter_first = false; ///< print the outer loop before the insets (else after)
 
-  double perimeter_speed_mm_s = 40.0;  ///< outer perimeter, insets and thin-wall beads
+  double outer_perimeter_speed_mm_s = 40.0;  ///< the outermost loop of every contour and hole
+  double perimeter_speed_mm_s = 40.0;  ///< insets, settings-region loops and thin-wall beads
   double infill_speed_mm_s = 60.0;     ///< sparse infill
   double skin_speed_mm_s = 40.0;       ///< solid top/bottom skin
   double travel_speed_mm_s = 150.0;    ///< non-depositing moves
+  /// Every deposition kind's speed on layer 0 when > 0 (travel keeps its own); 0 = off.
+  double first_layer_speed_mm_s = 0.0;
 
   bool skeleton = true;                ///< thin walls become open medial-axis beads
   double min_feature_width_mm = 0.15;  ///< thin parts narrower than this are not printed
@@ -62,10 +65,14 @@ struct RegionSettings {
     if (!std::isfinite(infill_angle_deg)) fail("infill_angle_deg", "must be a finite number");
     if (top_solid_layers < 0) fail("top_solid_layers", "must not be negative");
     if (bottom_solid_layers < 0) fail("bottom_solid_layers", "must not be negative");
+    if (!finite_positive(outer_perimeter_speed_mm_s))
+      fail("outer_perimeter_speed_mm_s", "must be positive");
     if (!finite_positive(perimeter_speed_mm_s)) fail("perimeter_speed_mm_s", "must be positive");
     if (!finite_positive(infill_speed_mm_s)) fail("infill_speed_mm_s", "must be positive");
     if (!finite_positive(skin_speed_mm_s)) fail("skin_speed_mm_s", "must be positive");
     if (!finite_positive(travel_speed_mm_s)) fail("travel_speed_mm_s", "must be positive");
+    if (!std::isfinite(first_layer_speed_mm_s) || first_layer_speed_mm_s < 0.0)
+      fail("first_layer_speed_mm_s", "must not be negative");
     if (!std::isfinite(min_feature_width_mm) || min_feature_width_mm < 0.0 ||
         min_feature_width_mm >= bead_width_mm)
       fail("min_feature_width_mm", "must be in [0, bead_width_mm)");

@@ -12,87 +12,17 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/json_checks.hpp"
+#include "io/settings_reader.hpp"
 
 namespace vgrade::io {
 
 namespace {
 
-using Json = nlohmann::ordered_json;
+using namespace json_checks;
 
 // ---------------------------------------------------------------------------------------------
 // Small helpers
-
-std::string format_number(double v) {
-  char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
-
-std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
-
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
-                        std::tolower(static_cast<unsigned char>(b[j - 1]));
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (same ? 0 : 1)});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
-
-// The closest candidate within a small edit distance, or "".
-std::string nearest(std::string_view word, const std::vector<std::string>& candidates) {
-  std::string best;
-  std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
-  for (const std::string& c : candidates) {
-    const std::size_t d = edit_distance(word, c);
-    if (d < best_d) {
-      best_d = d;
-      best = c;
-    }
-  }
-  return best;
-}
-
-std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
-  const std::string n = nearest(word, candidates);
-  return n.empty() ? std::string() : " (did you mean " + in_quotes(n) + "?)";
-}
-
-std::string join(const std::vector<std::string>& items, const char* sep = ", ") {
-  std::string s;
-  for (const std::string& i : items) {
-    if (!s.empty()) s += sep;
-    s += i;
-  }
-  return s;
-}
-
-std::string type_phrase(const Json& j) {
-  switch (j.type()) {
-    case Json::value_t::null:
-      return "null";
-    case Json::value_t::object:
-      return "an object";
-    case Json::value_t::array:
-      return "an array";
-    case Json::value_t::string:
-      return "a string";
-    case Json::value_t::boolean:
-      return "a boolean";
-    case Json::value_t::number_integer:
-    case Json::value_t::number_unsigned:
-    case Json::value_t::number_float:
-      return "a number";
-    default:
-      return "an unsupported value";
-  }
-}
 
 bool is_identifier(std::string_view s) {
   if (s.empty() || s.size() > 64) return false;
@@ -232,32 +162,6 @@ std::string child(const std::string& path, std::string_view key) {
 std::string element(const std::string& path, std::size_t i) {
   return path + "[" + std::to_string(i) + "]";
 }
-
-/// Numeric range check. Bounds are inclusive unless the *_open flag is set.
-struct Range {
-  double lo = -1e9;
-  double hi = 1e9;
-  bool lo_open = false;
-  bool hi_open = false;
-
-  static Range positive(double hi = 1e9) { return {0.0, hi, true, false}; }
-  static Range non_negative(double hi = 1e9) { return {0.0, hi, false, false}; }
-  static Range closed(double lo, double hi) { return {lo, hi, false, false}; }
-
-  bool contains(double v) const {
-    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  }
-  /// Names the whole interval when it is a natural one ([0, 1], [-360, 360]); for wide
-  /// sanity bounds only the side that `v` violates.
-  std::string describe(double v) const {
-    const std::string low = std::string(lo_open ? "> " : ">= ") + format_number(lo);
-    const std::string high = std::string(hi_open ? "< " : "<= ") + format_number(hi);
-    if (hi - lo <= 1000)
-      return std::string("must be in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " +
-             format_number(hi) + (hi_open ? ")" : "]");
-    return "must be " + ((lo_open ? v <= lo : v < lo) ? low : high);
-  }
-};
 
 double number_at(const Context& ctx, const Json& j, const std::string& path, Range range) {
   if (!j.is_number()) ctx.fail(path, "expected a number, got " + type_phrase(j));
@@ -447,13 +351,15 @@ std::optional<Placement> parse_place(const Context& ctx, const Json& j, const st
   return p;
 }
 
+SettingFail fail_with_place(const Context& ctx) {
+  return [&ctx](const std::string& path, const std::string& message) { ctx.fail(path, message); };
+}
+
 RegionOverrides parse_overrides(const Context& ctx, const Json& j, const std::string& path) {
-  ObjectReader r(ctx, j, path, {"infill_density", "infill_angle_deg", "perimeters", "infill"});
   RegionOverrides o;
-  o.infill_density = r.optional_number("infill_density", Range::closed(0, 1));
-  o.infill_angle_deg = r.optional_number("infill_angle_deg", Range::closed(-360, 360));
-  if (r.has("perimeters")) o.perimeters = r.integer("perimeters", 0, 0, 100);
-  if (r.has("infill")) o.infill = r.boolean("infill", true);
+  SettingTargets targets;
+  targets.region = &o;
+  read_settings(SettingGroup::Region, j, path, targets, fail_with_place(ctx));
   return o;
 }
 
@@ -538,172 +444,27 @@ std::vector<Part> parse_parts(const Context& ctx, const Json& j) {
 }
 
 ProcessSettings parse_process(const Context& ctx, const Json& j) {
-  ObjectReader r(
-      ctx, j, "process",
-      {"layer_height_mm", "first_layer_height_mm", "bead_width_mm", "perimeters", "infill_density",
-       "infill_angle_deg", "infill_pattern", "top_solid_layers", "bottom_solid_layers", "speeds",
-       "slicing_direction", "min_segment_mm", "lead_mm", "latency_s", "setpoint_ramp_mm"});
   ProcessSettings p;
-  p.layer_height_mm = r.number("layer_height_mm", p.layer_height_mm, Range::positive(100));
-  p.first_layer_height_mm = r.optional_number("first_layer_height_mm", Range::positive(100));
-  p.bead_width_mm = r.number("bead_width_mm", p.bead_width_mm, Range::positive(100));
-  p.perimeters = r.integer("perimeters", p.perimeters, 0, 100);
-  p.infill_density = r.number("infill_density", p.infill_density, Range::closed(0, 1));
-  p.infill_angle_deg = r.number("infill_angle_deg", p.infill_angle_deg, Range::closed(-360, 360));
-  p.infill_pattern = r.choice("infill_pattern", p.infill_pattern,
-                              {{"lines", InfillPattern::Lines},
-                               {"grid", InfillPattern::Grid},
-                               {"concentric", InfillPattern::Concentric}});
-  p.top_solid_layers = r.integer("top_solid_layers", p.top_solid_layers, 0, 1000);
-  p.bottom_solid_layers = r.integer("bottom_solid_layers", p.bottom_solid_layers, 0, 1000);
-  if (r.has("speeds")) {
-    ObjectReader s(
-        ctx, r.get("speeds"), r.at("speeds"),
-        {"outer_perimeter_mm_s", "perimeter_mm_s", "infill_mm_s", "skin_mm_s", "first_layer_mm_s"});
-    const Range speed = Range::positive(10000);
-    p.speeds.outer_perimeter_mm_s =
-        s.number("outer_perimeter_mm_s", p.speeds.outer_perimeter_mm_s, speed);
-    p.speeds.perimeter_mm_s = s.number("perimeter_mm_s", p.speeds.perimeter_mm_s, speed);
-    p.speeds.infill_mm_s = s.number("infill_mm_s", p.speeds.infill_mm_s, speed);
-    p.speeds.skin_mm_s = s.number("skin_mm_s", p.speeds.skin_mm_s, speed);
-    p.speeds.first_layer_mm_s = s.number("first_layer_mm_s", 0.0, Range::non_negative(10000));
-  }
-  p.slicing_direction = normalized(r.vec3("slicing_direction", p.slicing_direction, true));
-  p.min_segment_mm = r.number("min_segment_mm", p.min_segment_mm, Range::positive(1000));
-  p.lead_mm = r.number("lead_mm", p.lead_mm, Range::non_negative(1000));
-  p.latency_s = r.number("latency_s", p.latency_s, Range::non_negative(100));
-  p.setpoint_ramp_mm = r.number("setpoint_ramp_mm", p.setpoint_ramp_mm, Range::non_negative(1000));
+  SettingTargets targets;
+  targets.process = &p;
+  read_settings(SettingGroup::Process, j, "process", targets, fail_with_place(ctx));
   return p;
 }
 
-std::string code_block(const Context& ctx, const ObjectReader& r, const std::string& key) {
-  const Json& v = r.get(key);
-  if (v.is_string()) return v.get<std::string>();
-  if (!v.is_array())
-    ctx.fail(r.at(key), "expected a string or an array of lines, got " + type_phrase(v));
-  std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (!v[i].is_string())
-      ctx.fail(element(r.at(key), i), "expected a string, got " + type_phrase(v[i]));
-    if (i) s += '\n';
-    s += v[i].get<std::string>();
-  }
-  return s;
-}
-
 OutputSettings parse_output(const Context& ctx, const Json& j, const std::string& job_name) {
-  static const std::vector<std::string> common = {
-      "dialect",           "gcode_file",    "coordinate_decimals",
-      "feed_decimals",     "channel_words", "type_names",
-      "travel_speed_mm_s", "z_hop_mm",      "start_code",
-      "end_code",          "header"};
-  static const std::vector<std::string> directed_energy = {"process_on_code", "process_off_code"};
-  static const std::vector<std::string> esp_only = {"esp_decimals"};
-  static const std::vector<std::string> power_only = {"power_decimals"};
-  static const std::vector<std::string> marlin_only = {
-      "filament_diameter_mm",  "relative_extrusion",   "bead_area",
-      "extrusion_decimals",    "retract_length_mm",    "retract_speed_mm_s",
-      "retract_min_travel_mm", "hotend_temperature_c", "bed_temperature_c"};
-  std::vector<std::string> all = common;
-  for (const auto* list : {&directed_energy, &esp_only, &power_only, &marlin_only})
-    all.insert(all.end(), list->begin(), list->end());
-  ObjectReader r(ctx, j, "output", all);
-
   OutputSettings out;
-  GcodeOptions& g = out.gcode;
-  g.dialect = r.choice("dialect", GcodeDialect::DedEsp,
-                       {{"ded-esp", GcodeDialect::DedEsp},
-                        {"laser-power", GcodeDialect::LaserPower},
-                        {"marlin", GcodeDialect::Marlin}});
-  const std::string dialect_name(to_string(g.dialect));
-  auto only_for = [&](const std::vector<std::string>& keys, std::initializer_list<GcodeDialect> ok,
-                      const std::string& which) {
-    if (std::find(ok.begin(), ok.end(), g.dialect) != ok.end()) return;
-    for (const std::string& k : keys)
-      if (r.has(k))
-        ctx.fail(r.at(k), "only for dialect " + which + " (this job's dialect is " +
-                              in_quotes(dialect_name) + ")");
-  };
-  only_for(directed_energy, {GcodeDialect::DedEsp, GcodeDialect::LaserPower},
-           "\"ded-esp\" or \"laser-power\"");
-  only_for(esp_only, {GcodeDialect::DedEsp}, "\"ded-esp\"");
-  only_for(power_only, {GcodeDialect::LaserPower}, "\"laser-power\"");
-  only_for(marlin_only, {GcodeDialect::Marlin}, "\"marlin\"");
-
-  out.gcode_file = r.string("gcode_file", job_name + ".gcode", 255);
-  if (out.gcode_file.empty() || out.gcode_file.find('/') != std::string::npos ||
-      out.gcode_file.find('\\') != std::string::npos || out.gcode_file == "." ||
-      out.gcode_file == "..")
-    ctx.fail(r.at("gcode_file"), "must be a plain file name (no folders)");
-  g.coordinate_decimals = r.integer("coordinate_decimals", g.coordinate_decimals, 0, 9);
-  g.feed_decimals = r.integer("feed_decimals", g.feed_decimals, 0, 6);
-  g.esp_decimals = r.integer("esp_decimals", g.esp_decimals, 0, 9);
-  g.power_decimals = r.integer("power_decimals", g.power_decimals, 0, 9);
-  if (r.has("channel_words")) {
-    const Json& list = r.get("channel_words");
-    if (!list.is_array())
-      ctx.fail(r.at("channel_words"),
-               "expected an array of {channel, word, ...}, got " + type_phrase(list));
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      ObjectReader w(ctx, list[i], element(r.at("channel_words"), i),
-                     {"channel", "word", "decimals", "every_move", "required"});
-      ChannelWord cw;
-      cw.channel = w.required_string("channel", 64);
-      cw.word = w.required_string("word", 8);
-      if (!std::all_of(cw.word.begin(), cw.word.end(), [](char c) { return c >= 'A' && c <= 'Z'; }))
-        ctx.fail(w.at("word"), "must be upper-case letters, got " + in_quotes(cw.word));
-      cw.decimals = w.integer("decimals", cw.decimals, 0, 9);
-      cw.every_move = w.boolean("every_move", cw.every_move);
-      cw.required = w.boolean("required", cw.required);
-      g.channel_words.push_back(std::move(cw));
-    }
-  }
-  if (r.has("type_names"))
-    g.type_names = r.choice("type_names", GcodeTypeNames::Prusa,
-                            {{"prusa", GcodeTypeNames::Prusa}, {"cura", GcodeTypeNames::Cura}});
-  g.process_on_code = r.string("process_on_code", g.process_on_code, 256);
-  g.process_off_code = r.string("process_off_code", g.process_off_code, 256);
-  g.travel_speed_mm_s =
-      r.number("travel_speed_mm_s", g.travel_speed_mm_s, Range::non_negative(10000));
-  g.z_hop_mm = r.number("z_hop_mm", g.z_hop_mm, Range::non_negative(1000));
-  g.filament_diameter_mm =
-      r.number("filament_diameter_mm", g.filament_diameter_mm, Range::positive(50));
-  g.relative_extrusion = r.boolean("relative_extrusion", g.relative_extrusion);
-  g.bead_area = r.choice("bead_area", g.bead_area,
-                         {{"stadium", BeadArea::Stadium}, {"rectangle", BeadArea::Rectangle}});
-  g.extrusion_decimals = r.integer("extrusion_decimals", g.extrusion_decimals, 0, 9);
-  g.retract_length_mm =
-      r.number("retract_length_mm", g.retract_length_mm, Range::non_negative(100));
-  g.retract_speed_mm_s =
-      r.number("retract_speed_mm_s", g.retract_speed_mm_s, Range::positive(1000));
-  g.retract_min_travel_mm =
-      r.number("retract_min_travel_mm", g.retract_min_travel_mm, Range::non_negative(1e4));
-  g.hotend_temperature_c =
-      r.number("hotend_temperature_c", g.hotend_temperature_c, Range::closed(0, 500));
-  g.bed_temperature_c = r.number("bed_temperature_c", g.bed_temperature_c, Range::closed(0, 200));
-  if (r.has("start_code")) g.start_code = code_block(ctx, r, "start_code");
-  if (r.has("end_code")) g.end_code = code_block(ctx, r, "end_code");
-  g.header = r.boolean("header", g.header);
+  out.gcode_file = job_name + ".gcode";
+  SettingTargets targets;
+  targets.output = &out;
+  read_settings(SettingGroup::Output, j, "output", targets, fail_with_place(ctx));
   return out;
 }
 
 fields::SdfSettings parse_sdf(const Context& ctx, const Json& j) {
-  ObjectReader r(
-      ctx, j, "fields",
-      {"voxel_mm", "band_voxels", "exterior_band_voxels", "interior_band_voxels", "fill_interior",
-       "exact_sections", "exact_distances"});
   fields::SdfSettings s;
-  s.voxel_mm = r.number("voxel_mm", s.voxel_mm, Range::closed(0.001, 100));
-  // band_voxels sets both half-widths; the specific keys override it.
-  const double band = r.number("band_voxels", s.exterior_band_voxels, Range::closed(1, 1000));
-  if (r.has("band_voxels")) s.exterior_band_voxels = s.interior_band_voxels = band;
-  s.exterior_band_voxels =
-      r.number("exterior_band_voxels", s.exterior_band_voxels, Range::closed(1, 1000));
-  s.interior_band_voxels =
-      r.number("interior_band_voxels", s.interior_band_voxels, Range::closed(1, 1000));
-  s.fill_interior = r.boolean("fill_interior", s.fill_interior);
-  s.exact_sections = r.boolean("exact_sections", s.exact_sections);
-  s.exact_distances = r.boolean("exact_distances", s.exact_distances);
+  SettingTargets targets;
+  targets.fields = &s;
+  read_settings(SettingGroup::Fields, j, "fields", targets, fail_with_place(ctx));
   return s;
 }
 
@@ -907,8 +668,6 @@ std::string_view to_string(InfillPattern pattern) {
       return "lines";
     case InfillPattern::Grid:
       return "grid";
-    case InfillPattern::Concentric:
-      return "concentric";
   }
   return "?";
 }

@@ -63,7 +63,7 @@ struct Placement {
 
 /// Path-shaping overrides inside a settings part (unset = the process value).
 struct RegionOverrides {
-  std::optional<double> infill_density;  ///< 0..1
+  std::optional<double> infill_density;  ///< 0..1 (a fraction)
   std::optional<double> infill_angle_deg;
   std::optional<int> perimeters;  ///< 0..100
   std::optional<bool> infill;     ///< false: no infill inside the region
@@ -80,8 +80,9 @@ struct Part {
   std::optional<double> voxel_mm;  ///< this part's distance grid voxel size (else fields.voxel_mm)
 };
 
-enum class InfillPattern { Lines, Grid, Concentric };
-/// "lines", "grid" or "concentric".
+/// Sparse infill pattern ("concentric" is refused by the parser as not supported yet).
+enum class InfillPattern { Lines, Grid };
+/// "lines" or "grid".
 std::string_view to_string(InfillPattern pattern);
 
 /// Feed speeds, mm/s (> 0). first_layer_mm_s = 0 uses each kind's own speed.
@@ -93,19 +94,27 @@ struct ProcessSpeeds {
   double first_layer_mm_s = 0.0;
 };
 
-/// Path planning settings of the build part (plain values; the engine maps them onto its own
-/// types).
+/// Path planning settings of the build part (plain values; io/settings_table.hpp declares their
+/// keys and ranges and maps them onto the engine's RegionSettings).
 struct ProcessSettings {
   double layer_height_mm = 0.5;                 ///< (0, 100]
   std::optional<double> first_layer_height_mm;  ///< unset = layer_height_mm
   double bead_width_mm = 1.0;                   ///< (0, 100]
   int perimeters = 2;                           ///< 0..100
+  bool outer_perimeter_first = false;           ///< outermost loop before the insets
   double infill_density = 1.0;                  ///< 0..1 (1 = solid)
   double infill_angle_deg = 45.0;               ///< first layer's infill direction
   InfillPattern infill_pattern = InfillPattern::Lines;
+  bool alternate_angle = true;  ///< sparse infill turns 90° on odd layers
+  bool zigzag = true;           ///< raster lines connected along the boundary
   int top_solid_layers = 0;     ///< 0..1000
   int bottom_solid_layers = 0;  ///< 0..1000
   ProcessSpeeds speeds;
+  bool skeleton = true;                        ///< thin walls become medial-axis beads
+  std::optional<double> min_feature_width_mm;  ///< unset = min(0.15, 0.3 × bead_width_mm)
+  double min_path_length_mm = 0.1;             ///< shorter deposition paths are dropped
+  double min_area_mm2 = 0.005;                 ///< smaller islands and skins are dropped
+  double simplify_tolerance_mm = 0.005;        ///< outline simplification before planning
   Vec3 slicing_direction{0, 0, 1};  ///< job frame, unit vector
   double min_segment_mm = 0.2;      ///< shortest graded sub-segment, (0, 1000]
   double lead_mm = 0.0;             ///< set-point changes issued this early, ≥ 0

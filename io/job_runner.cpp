@@ -29,6 +29,7 @@
 #include "io/mesh_reader.hpp"
 #include "io/mesh_writer.hpp"
 #include "io/run_report.hpp"
+#include "io/settings_table.hpp"
 #include "io/toolpath_preview.hpp"
 
 namespace vgrade::io {
@@ -162,33 +163,6 @@ class Placer {
   std::vector<Affine3> own_;
   std::vector<Affine3> world_;
 };
-
-RegionSettings region_settings_for(const Job& job) {
-  const ProcessSettings& p = job.process;
-  RegionSettings r;
-  r.bead_width_mm = p.bead_width_mm;
-  r.perimeters = p.perimeters;
-  r.infill_density = p.infill_density;
-  r.infill_angle_deg = p.infill_angle_deg;
-  switch (p.infill_pattern) {
-    case io::InfillPattern::Lines: r.infill_pattern = vgrade::InfillPattern::Lines; break;
-    case io::InfillPattern::Grid: r.infill_pattern = vgrade::InfillPattern::Grid; break;
-    default:
-      throw InputError(job.source.string(), "process.infill_pattern",
-                       "pattern '" + std::string(to_string(p.infill_pattern)) +
-                           "' is not supported by the planner yet (use lines or grid)");
-  }
-  r.top_solid_layers = p.top_solid_layers;
-  r.bottom_solid_layers = p.bottom_solid_layers;
-  r.perimeter_speed_mm_s = p.speeds.perimeter_mm_s;
-  r.infill_speed_mm_s = p.speeds.infill_mm_s;
-  r.skin_speed_mm_s = p.speeds.skin_mm_s;
-  r.travel_speed_mm_s = job.output.gcode.travel_speed_mm_s > 0
-                            ? job.output.gcode.travel_speed_mm_s : r.travel_speed_mm_s;
-  r.min_feature_width_mm = std::min(r.min_feature_width_mm, 0.3 * r.bead_width_mm);
-  r.validate(job.source.string() + ": process");
-  return r;
-}
 
 /// Adapts a FieldSet to the grader's sampler interface: graded channel i samples job
 /// channel `map[i]`.

@@ -15,6 +15,7 @@
 #include "io/gcode_writer.hpp"
 #include "io/layers_json.hpp"
 #include "io/mesh_reader.hpp"
+#include "io/settings_table.hpp"
 #include "io/svg_writer.hpp"
 #include "tools/commands.hpp"
 #include "tools/slice_settings.hpp"
@@ -42,7 +43,7 @@ struct SliceCommandOptions {
   std::string syntax = "ded-esp";
   std::optional<double> bead_width_mm;
   std::optional<int> perimeters;
-  std::optional<double> infill_density_percent;
+  std::optional<std::string> infill_density;  ///< a fraction or a percentage ("20%")
   std::vector<std::string> assignments;  ///< --set key=value, in command-line order
 };
 
@@ -109,25 +110,43 @@ void print_summary(const SliceCommandOptions& options, const LayerStack& stack) 
          std::to_string(stack.report.open_loops_dropped) + " dropped");
 }
 
-/// Settings from the named options, then every --set in order (a --set wins over a named option).
+std::string number_text(double v) {
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+
+/// One named option as the job key `key` (errors name the option).
+void apply_named(SliceSettings& settings, const char* option, const std::string& key,
+                 const std::string& value) {
+  try {
+    const std::string assignment = key + "=" + value;
+    io::apply_assignments(settings.job, std::span(&assignment, 1));
+  } catch (const InputError& e) {
+    throw InputError(option, "", e.message());
+  }
+}
+
+/// The job file's defaults, the named options, then every --set in order (a --set wins over a
+/// named option).
 SliceSettings to_slice_settings(const SliceCommandOptions& options) {
   SliceSettings settings;
-  settings.gcode.dialect = io::parse_gcode_dialect(options.syntax);
-  if (options.bead_width_mm) settings.region.bead_width_mm = *options.bead_width_mm;
-  if (options.perimeters) settings.region.perimeters = *options.perimeters;
-  if (options.infill_density_percent)
-    settings.region.infill_density = *options.infill_density_percent / 100.0;
-  for (const std::string& a : options.assignments) apply_setting(settings, a);
-  settings.region.validate("slice options");
+  settings.job.output.gcode.dialect = io::parse_gcode_dialect(options.syntax);
+  if (options.bead_width_mm)
+    apply_named(settings, "--bead-width", "bead_width_mm", number_text(*options.bead_width_mm));
+  if (options.perimeters)
+    apply_named(settings, "--perimeters", "perimeters", std::to_string(*options.perimeters));
+  if (options.infill_density)
+    apply_named(settings, "--infill-density", "infill_density", *options.infill_density);
+  apply_settings(settings, options.assignments);
   return settings;
 }
 
 /// The channels each dialect writes: ded-esp `esp`, laser-power `power_w`, marlin none.
 ChannelSchema dialect_channels(const SliceSettings& settings) {
   ChannelSchema channels;
-  if (settings.gcode.dialect == io::GcodeDialect::DedEsp)
+  if (settings.job.output.gcode.dialect == io::GcodeDialect::DedEsp)
     channels.add("esp", settings.esp_nominal);
-  else if (settings.gcode.dialect == io::GcodeDialect::LaserPower)
+  else if (settings.job.output.gcode.dialect == io::GcodeDialect::LaserPower)
     channels.add("power_w", settings.power_w_nominal);
   return channels;
 }
@@ -135,11 +154,14 @@ ChannelSchema dialect_channels(const SliceSettings& settings) {
 void write_machine_code(const SliceCommandOptions& options, const SliceSettings& settings,
                         const LayerStack& stack) {
   PlanReport plan_report;
+  const io::GcodeOptions& gcode = settings.job.output.gcode;
+  const RegionSettings region =
+      io::region_settings_for(settings.job.process, gcode, "slice options");
   const Toolpaths toolpaths =
-      plan_toolpaths(stack, settings.region, dialect_channels(settings), {}, &plan_report);
-  io::write_gcode_file(toolpaths, settings.gcode, options.gcode_path);
+      plan_toolpaths(stack, region, dialect_channels(settings), {}, &plan_report);
+  io::write_gcode_file(toolpaths, gcode, options.gcode_path);
   std::cout << "g-code:             " << options.gcode_path << " ("
-            << io::to_string(settings.gcode.dialect) << ")\n"
+            << io::to_string(gcode.dialect) << ")\n"
             << "toolpath segments:  " << toolpaths.segment_count() << "\n"
             << "deposition length:  " << format_fixed(toolpaths.deposition_length_mm(), 1)
             << " mm\n";
@@ -150,7 +172,10 @@ void run_slice(const SliceCommandOptions& options) {
   ThreadLimit limit(options.threads);
   // Settings are checked before the (slow) slicing so bad options fail at once.
   std::optional<SliceSettings> settings;
-  if (!options.gcode_path.empty()) settings = to_slice_settings(options);
+  if (!options.gcode_path.empty()) {
+    settings = to_slice_settings(options);
+    io::region_settings_for(settings->job.process, settings->job.output.gcode, "slice options");
+  }
   const LayerStack stack = slice_mesh_file(options, terminal_progress(options.progress));
   if (!options.layers_json_path.empty()) {
     io::LayersJsonOptions json;
@@ -181,13 +206,24 @@ void add_slice_options(CLI::App* cmd, SliceCommandOptions& o) {
   cmd->add_flag("--progress", o.progress, "Show progress on stderr even when not a terminal");
   cmd->add_option("-o,--output", o.gcode_path, "Plan toolpaths and write them as G-code to FILE");
   cmd->add_option("--syntax", o.syntax, "G-code dialect: ded-esp (default), laser-power, marlin");
-  cmd->add_option("--bead-width", o.bead_width_mm, "Bead (extrusion) width, mm (default 0.45)");
-  cmd->add_option("--perimeters", o.perimeters, "Closed loops per contour (default 2)");
-  cmd->add_option("--infill-density", o.infill_density_percent,
-                  "Sparse infill density, percent 0..100 (default 20)");
+  auto default_of = [](const char* key) {
+    return io::find_setting(io::SettingGroup::Process, key)->default_text;
+  };
+  cmd->add_option("--bead-width", o.bead_width_mm,
+                  "Bead (extrusion) width, mm (= --set bead_width_mm; default " +
+                      default_of("bead_width_mm") + ")");
+  cmd->add_option("--perimeters", o.perimeters,
+                  "Closed loops per contour (= --set perimeters; default " +
+                      default_of("perimeters") + ")");
+  cmd->add_option("--infill-density", o.infill_density,
+                  "Sparse infill density, a fraction 0..1 or a percentage such as 20%\n"
+                  "(= --set infill_density; default " + default_of("infill_density") +
+                      " = solid)");
   cmd->add_option("--set", o.assignments,
-                  "key=value for any toolpath or G-code setting (repeatable), e.g.\n"
-                  "infill_angle_deg=30, filament_diameter_mm=2.85, power_w=1500")
+                  "KEY=VALUE for any process or output key of a job file, relative to its\n"
+                  "group (repeatable; later wins), e.g. speeds.perimeter_mm_s=25,\n"
+                  "infill_density=20%, filament_diameter_mm=2.85, channels.power_w.nominal=1500.\n"
+                  "Defaults are the job file's; `vgrade settings` lists every key")
       ->allow_extra_args(false);
 }
 
@@ -209,9 +245,10 @@ void add_slice_command(CLI::App& app, Context& ctx) {
       "  vgrade slice part.stl --layer-height 0.2\n"
       "  vgrade slice part.stl --layer-height 0.2 --first-layer-height 0.3 --layers-json l.json\n"
       "  vgrade slice wall.stl --layer-height 1.6 --direction 1,0,0 --svg layers/\n"
-      "  vgrade slice benchy.stl --layer-height 0.2 --syntax marlin -o benchy.gcode\n"
-      "  vgrade slice wall.stl --layer-height 1.6 --syntax laser-power --set power_w=1800 "
-      "-o wall.gcode\n");
+      "  vgrade slice benchy.stl --layer-height 0.2 --bead-width 0.45 --infill-density 20% \\\n"
+      "      --set top_solid_layers=3 --set bottom_solid_layers=3 --syntax marlin -o benchy.gcode\n"
+      "  vgrade slice wall.stl --layer-height 1.6 --syntax laser-power \\\n"
+      "      --set channels.power_w.nominal=1800 --set speeds.perimeter_mm_s=8 -o wall.gcode\n");
   cmd->callback([options, &ctx] {
     run_slice(*options);
     ctx.exit_code = 0;

@@ -22,6 +22,8 @@ void add_validate_command(CLI::App& app, Context& ctx);
 void add_slice_command(CLI::App& app, Context& ctx);
 /// `vgrade batch SWEEP -o OUTDIR [--shard I/N] | --merge OUTDIR` (cmd_batch.cpp).
 void add_batch_command(CLI::App& app, Context& ctx);
+/// `vgrade settings [--markdown]`: the settings table (cmd_settings.cpp).
+void add_settings_command(CLI::App& app, Context& ctx);
 
 
 /// A progress display on stderr: active when stderr is a terminal or `force` is set.

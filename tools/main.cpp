@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   vgrade::cli::add_validate_command(app, ctx);
   vgrade::cli::add_slice_command(app, ctx);
   vgrade::cli::add_batch_command(app, ctx);
+  vgrade::cli::add_settings_command(app, ctx);
 
   try {
     app.parse(argc, argv);

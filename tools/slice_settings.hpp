@@ -1,32 +1,31 @@
 #pragma once
 /// \file slice_settings.hpp
-/// The `--set key=value` table of `vgrade slice`: every RegionSettings and GcodeOptions field
-/// by its C++ name, plus the nominal values of the dialect's channels (`esp`, `power_w`).
+/// The settings of `vgrade slice`: a job's `process` and `output` groups with the job file's
+/// defaults (io/settings_table.hpp), changed by the named options and `--set key=value` with
+/// the job keys, plus the nominal values of the dialect's channels (`channels.esp.nominal`,
+/// `channels.power_w.nominal`, as a job would give them).
 
+#include <span>
 #include <string>
-#include <string_view>
 #include <vector>
 
-#include "engine/region_settings.hpp"
-#include "io/gcode_writer.hpp"
+#include "io/settings_table.hpp"
 
 namespace vgrade::cli {
 
-/// Everything `--set` can change. Defaults are the structs' in-class defaults.
+/// Everything `--set` can change. Defaults are the job file's.
 struct SliceSettings {
-  RegionSettings region;
-  io::GcodeOptions gcode;
-  double esp_nominal = 1.0;        ///< ded-esp: nominal ESP set-point (dimensionless)
-  double power_w_nominal = 1000.0; ///< laser-power: nominal laser power, W
+  io::CommandLineSettings job;      ///< `process` and `output`
+  double esp_nominal = 1.0;         ///< ded-esp: nominal ESP set-point (dimensionless)
+  double power_w_nominal = 1000.0;  ///< laser-power: nominal laser power, W
 };
 
-/// Applies one `key=value` assignment (whitespace around key and value is not trimmed).
-/// Numbers are plain decimal (no locale), booleans true/false/1/0, enums by their lower-case
-/// names, `\n` in start_code/end_code is a line break. Throws InputError("", "--set", ...)
-/// naming the key, and listing the valid keys when the key is unknown.
-void apply_setting(SliceSettings& settings, std::string_view assignment);
+/// Applies `key=value` assignments in order (whitespace is not trimmed): the two channel
+/// nominals here, every other key through io::apply_assignments. Throws InputError("--set",
+/// key, ...) naming the key, and listing the valid keys when the key is unknown.
+void apply_settings(SliceSettings& settings, std::span<const std::string> assignments);
 
-/// Every key `apply_setting` accepts, in table order.
+/// Every key `apply_settings` accepts, in table order.
 std::vector<std::string> setting_keys();
 
 }  // namespace vgrade::cli
