@@ -72,7 +72,10 @@ cura_cmd=(env "CURA_ENGINE_SEARCH_PATH=$cura_defs/definitions:$cura_defs/extrude
   -s adhesion_type=none -s support_enable=false -s machine_width=250 -s machine_depth=250
   -s machine_height=250 -e0 -s material_diameter=1.75 -l "$model" -o "$out/curaengine.gcode")
 vgrade_cmd=("$vgrade" slice "$model" --layer-height 0.2 --first-layer-height 0.2
-  --bead-width 0.45 --perimeters 2 --infill-density 20 --syntax marlin
+  --bead-width 0.45 --perimeters 2 --infill-density 20% --set top_solid_layers=3
+  --set bottom_solid_layers=3 --set speeds.outer_perimeter_mm_s=40 --set speeds.perimeter_mm_s=40
+  --set speeds.infill_mm_s=60 --set speeds.skin_mm_s=40 --set min_feature_width_mm=0.15
+  --syntax marlin
   -o "$out/vgrade.gcode")
 
 # time_cmd NAME CMD...: prints "wall cpu", the mean wall and user+system seconds over $runs runs

@@ -766,13 +766,24 @@ void read_settings(SettingGroup group, const Json& object, const std::string& pa
   if (group == SettingGroup::Process) check_process(*targets.process, path, reader);
 }
 
+namespace {
+
+// Whole numbers in full ("1000000", not "1e+06"), others in their shortest form.
+std::string doc_number(double v) {
+  if (v != std::floor(v) || std::fabs(v) >= 1e15) return format_number(v);
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, 0).ptr);
+}
+
+}  // namespace
+
 std::string settings_markdown(SettingGroup group) {
   auto range_text = [](const SettingInfo& i) -> std::string {
     switch (i.type) {
       case SettingType::Number:
       case SettingType::Integer:
-        return std::string(i.min_open ? "(" : "[") + format_number(i.min) + ", " +
-               format_number(i.max) + (i.max_open ? ")" : "]");
+        return std::string(i.min_open ? "(" : "[") + doc_number(i.min) + ", " +
+               doc_number(i.max) + (i.max_open ? ")" : "]");
       case SettingType::Fraction:
         return "[0, 1] or `\"0%\"`..`\"100%\"`";
       case SettingType::Boolean:

@@ -231,6 +231,38 @@ TEST_CASE("every point carries the nominal channel values", "[engine][planner]")
   }
 }
 
+TEST_CASE("outer perimeter and first layer speeds", "[engine][planner]") {
+  // A plate with a hole: the outermost loop of the contour and of the hole are outer loops.
+  const LayerStack stack = prism_stack({{rect(0, 0, 12, 8), {reversed(rect(3, 3, 5, 5))}}}, 3);
+  RegionSettings s;
+  s.perimeters = 2;
+  s.outer_perimeter_speed_mm_s = 7.0;
+  s.perimeter_speed_mm_s = 11.0;
+  s.first_layer_speed_mm_s = 3.0;
+  const Toolpaths t = plan_toolpaths(stack, s, ChannelSchema{});
+  REQUIRE(t.layers.size() == 3);
+  std::size_t outer = 0;
+  for (const LayerToolpaths& l : t.layers) {
+    std::size_t outer_here = 0;
+    for (const Path& p : l.paths) {
+      const float speed = l.speed_mm_s[p.first];
+      if (p.kind == PathKind::Travel) {
+        CHECK(speed == float(s.travel_speed_mm_s));
+      } else if (l.index == 0) {
+        CHECK(speed == 3.0f);  // every deposition kind on layer 0
+      } else if (p.kind == PathKind::OuterPerimeter) {
+        CHECK(speed == 7.0f);
+      } else if (p.kind == PathKind::Inset) {
+        CHECK(speed == 11.0f);
+      }
+      if (p.kind == PathKind::OuterPerimeter) ++outer_here;
+    }
+    CHECK(outer_here == 2);  // the contour's and the hole's
+    outer += outer_here;
+  }
+  CHECK(outer == 6);
+}
+
 TEST_CASE("planning is byte-identical serial and parallel", "[engine][planner]") {
   // A part whose top shrinks: skins appear at every step, islands at different heights.
   LayerStack stack;

@@ -54,10 +54,11 @@ TEST_CASE("slice -o marlin: layers, deposition length and filament of a box", "[
   const auto dir = test::scratch_dir("cli-slice-box");
   const auto mesh = write_box(dir);
   const auto gcode = dir / "box.gcode";
-  const auto r = test::run_vgrade("slice " + quoted(mesh) +
-                                  " --layer-height 0.2 --bead-width 0.45 --perimeters 2"
-                                  " --infill-density 20 --syntax marlin -o " +
-                                  quoted(gcode));
+  // The job file's defaults are solid infill without skin; this is the common FDM setup.
+  const std::string fdm = " --layer-height 0.2 --bead-width 0.45 --perimeters 2"
+                          " --infill-density 20% --set top_solid_layers=3"
+                          " --set bottom_solid_layers=3 --syntax marlin";
+  const auto r = test::run_vgrade("slice " + quoted(mesh) + fdm + " -o " + quoted(gcode));
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   const io::GcodeProgram p = io::read_gcode_file(gcode);
@@ -88,10 +89,8 @@ TEST_CASE("slice -o marlin: layers, deposition length and filament of a box", "[
 
   // --set reaches the writer: 2.85 mm filament needs (1.75 / 2.85)² of the filament length.
   const auto gcode285 = dir / "box285.gcode";
-  const auto r285 = test::run_vgrade("slice " + quoted(mesh) +
-                                     " --layer-height 0.2 --syntax marlin"
-                                     " --set filament_diameter_mm=2.85 -o " +
-                                     quoted(gcode285));
+  const auto r285 = test::run_vgrade("slice " + quoted(mesh) + fdm +
+                                     " --set filament_diameter_mm=2.85 -o " + quoted(gcode285));
   REQUIRE(r285.exit_code == 0);
   const io::GcodeProgram p285 = io::read_gcode_file(gcode285);
   CHECK(io::deposition_length_mm(p285) == Approx(length).epsilon(1e-6));
@@ -119,13 +118,13 @@ TEST_CASE("slice -o: ded-esp writes ESP, laser-power writes S, both settable", "
   CHECK(pe.word_index("S") < 0);
 
   const auto esp2_path = dir / "esp2.gcode";
-  REQUIRE(test::run_vgrade(base + "--set esp=1.25 -o " + quoted(esp2_path)).exit_code == 0);
+  REQUIRE(test::run_vgrade(base + "--set channels.esp.nominal=1.25 -o " + quoted(esp2_path)).exit_code == 0);
   const io::WordRange er2 = io::word_range(io::read_gcode_file(esp2_path), "ESP");
   CHECK(er2.min == 1.25);
   CHECK(er2.max == 1.25);
 
   const auto power_path = dir / "power.gcode";
-  const auto power = test::run_vgrade(base + "--syntax laser-power --set power_w=1500 -o " +
+  const auto power = test::run_vgrade(base + "--syntax laser-power --set channels.power_w.nominal=1500 -o " +
                                       quoted(power_path));
   INFO(power.output);
   REQUIRE(power.exit_code == 0);
@@ -197,13 +196,28 @@ TEST_CASE("slice -o rejects bad settings with exit code 2", "[tools][cli]") {
   CHECK(syntax.exit_code == 2);
   CHECK(syntax.output.find("--syntax") != std::string::npos);
 
-  const auto density = test::run_vgrade(base + "--infill-density 150");
+  // One unit for a fraction everywhere: 20 is not 20 % (say 0.2 or 20%).
+  const auto density = test::run_vgrade(base + "--infill-density 20");
   CHECK(density.exit_code == 2);
-  CHECK(density.output.find("infill_density") != std::string::npos);
+  CHECK(density.output.find("--infill-density") != std::string::npos);
+  CHECK(density.output.find("must be in [0, 1], got 20") != std::string::npos);
+  const auto percent = test::run_vgrade(base + "--infill-density 150%");
+  CHECK(percent.exit_code == 2);
+
+  // The job file's names, not the C++ members; keys a slice cannot honour are refused.
+  const auto old_name = test::run_vgrade(base + "--set perimeter_speed_mm_s=20");
+  CHECK(old_name.exit_code == 2);
+  CHECK(old_name.output.find("speeds.perimeter_mm_s") != std::string::npos);
+  const auto grading = test::run_vgrade(base + "--set lead_mm=1");
+  CHECK(grading.exit_code == 2);
+  CHECK(grading.output.find("grades no channels") != std::string::npos);
+  const auto concentric = test::run_vgrade(base + "--set infill_pattern=concentric");
+  CHECK(concentric.exit_code == 2);
+  CHECK(concentric.output.find("not supported yet") != std::string::npos);
 
   const auto pattern = test::run_vgrade(base + "--set infill_pattern=honeycomb");
   CHECK(pattern.exit_code == 2);
-  // G-code options are checked by the writer, after planning: still exit 2, still no file.
+  // G-code options are range-checked with the other settings, before slicing: exit 2, no file.
   const auto decimals = test::run_vgrade(base + "--set coordinate_decimals=12");
   CHECK(decimals.exit_code == 2);
   CHECK(decimals.output.find("coordinate_decimals") != std::string::npos);
@@ -217,7 +231,7 @@ TEST_CASE("slice -o marlin on Benchy: 240 layers inside the mesh's box", "[tools
   const auto gcode = dir / "benchy.gcode";
   const auto r = test::run_vgrade("slice " + quoted(mesh_path) +
                                   " --layer-height 0.2 --bead-width 0.45 --perimeters 2"
-                                  " --infill-density 20 --syntax marlin -o " +
+                                  " --infill-density 20% --syntax marlin -o " +
                                   quoted(gcode));
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
