@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <functional>
 #include <optional>
+#include <type_traits>
 #include <utility>
 
 #include "core/error.hpp"
@@ -17,167 +17,9 @@ namespace {
 using namespace json_checks;
 
 // ---------------------------------------------------------------------------------------------
-// Typed reads of one JSON value, with the messages the job reader has always given.
-
-class ValueReader {
- public:
-  explicit ValueReader(const SettingFail& fail) : fail_(fail) {}
-
-  [[noreturn]] void fail(const std::string& path, const std::string& message) const {
-    fail_(path, message);
-    throw InternalError("settings reader: the fail callback returned");
-  }
-
-  double number(const Json& j, const std::string& path, const Range& range) const {
-    if (!j.is_number()) fail(path, "expected a number, got " + type_phrase(j));
-    const double v = j.get<double>();
-    if (!std::isfinite(v)) fail(path, "must be a finite number");
-    if (!range.contains(v)) fail(path, range.describe(v) + ", got " + format_number(v));
-    return v;
-  }
-
-  double fraction(const Json& j, const std::string& path) const {
-    if (j.is_string()) {
-      const std::string s = j.get<std::string>();
-      double percent = 0.0;
-      const char* end = s.data() + s.size();
-      const auto res = s.size() > 1 && s.back() == '%'
-                           ? std::from_chars(s.data(), end - 1, percent)
-                           : std::from_chars_result{s.data(), std::errc::invalid_argument};
-      if (res.ec != std::errc() || res.ptr != end - 1 || !std::isfinite(percent))
-        fail(path, "expected a fraction in [0, 1] or a percentage such as \"20%\", got " +
-                       in_quotes(s));
-      if (percent < 0.0 || percent > 100.0)
-        fail(path, "must be in [0%, 100%], got " + in_quotes(s));
-      return percent / 100.0;
-    }
-    if (!j.is_number())
-      fail(path, "expected a fraction in [0, 1] or a percentage such as \"20%\", got " +
-                     type_phrase(j));
-    return number(j, path, Range::closed(0, 1));
-  }
-
-  int integer(const Json& j, const std::string& path, int lo, int hi) const {
-    if (!j.is_number()) fail(path, "expected an integer, got " + type_phrase(j));
-    const double v = j.get<double>();
-    if (!std::isfinite(v) || v != std::floor(v))
-      fail(path, "expected an integer, got " + format_number(v));
-    if (v < lo || v > hi)
-      fail(path, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
-                     format_number(v));
-    return static_cast<int>(v);
-  }
-
-  bool boolean(const Json& j, const std::string& path) const {
-    if (!j.is_boolean()) fail(path, "expected true or false, got " + type_phrase(j));
-    return j.get<bool>();
-  }
-
-  std::string string(const Json& j, const std::string& path, std::size_t max_length) const {
-    if (!j.is_string()) fail(path, "expected a string, got " + type_phrase(j));
-    std::string s = j.get<std::string>();
-    if (s.size() > max_length)
-      fail(path, "longer than " + std::to_string(max_length) + " characters");
-    return s;
-  }
-
-  std::string code_block(const Json& j, const std::string& path) const {
-    if (j.is_string()) return j.get<std::string>();
-    if (!j.is_array()) fail(path, "expected a string or an array of lines, got " + type_phrase(j));
-    std::string s;
-    for (std::size_t i = 0; i < j.size(); ++i) {
-      const std::string p = path + "[" + std::to_string(i) + "]";
-      if (!j[i].is_string()) fail(p, "expected a string, got " + type_phrase(j[i]));
-      if (i) s += '\n';
-      s += j[i].get<std::string>();
-    }
-    return s;
-  }
-
-  /// Index into `info.choices`; names in `info.unsupported` are refused.
-  std::size_t choice(const Json& j, const std::string& path, const SettingInfo& info) const {
-    const std::vector<std::string>& names = info.choices;
-    std::vector<std::string> supported;
-    for (const std::string& n : names)
-      if (std::find(info.unsupported.begin(), info.unsupported.end(), n) == info.unsupported.end())
-        supported.push_back(n);
-    if (!j.is_string())
-      fail(path, "expected one of " + join(supported, " | ") + ", got " + type_phrase(j));
-    const std::string s = j.get<std::string>();
-    if (std::find(info.unsupported.begin(), info.unsupported.end(), s) != info.unsupported.end())
-      fail(path, in_quotes(s) + " is not supported yet (use " + join(supported, " or ") + ")");
-    for (std::size_t i = 0; i < names.size(); ++i)
-      if (s == names[i]) return i;
-    fail(path, in_quotes(s) + " is not one of " + join(supported, " | ") +
-                   did_you_mean(s, supported));
-  }
-
-  Vec3 direction(const Json& j, const std::string& path) const {
-    if (!j.is_array() || j.size() != 3)
-      fail(path, "expected an array of 3 numbers [x, y, z], got " +
-                     (j.is_array() ? "an array of " + std::to_string(j.size()) : type_phrase(j)));
-    Vec3 v;
-    const Range r = Range::closed(-1e6, 1e6);
-    v.x = number(j[0], path + "[0]", r);
-    v.y = number(j[1], path + "[1]", r);
-    v.z = number(j[2], path + "[2]", r);
-    if (length(v) < 1e-12) fail(path, "must not be the zero vector");
-    return normalized(v);
-  }
-
-  /// Keys of an object checked against `allowed`.
-  void check_keys(const Json& j, const std::string& path, const std::vector<std::string>& allowed,
-                  const std::string& what = "an object") const {
-    if (!j.is_object()) fail(path, "expected " + what + ", got " + type_phrase(j));
-    for (auto it = j.begin(); it != j.end(); ++it)
-      if (std::find(allowed.begin(), allowed.end(), it.key()) == allowed.end())
-        fail(child(path, it.key()), "unknown key" + did_you_mean(it.key(), allowed) +
-                                        "; allowed here: " + join(allowed));
-  }
-
-  std::vector<ChannelWord> channel_words(const Json& list, const std::string& path) const {
-    if (!list.is_array())
-      fail(path, "expected an array of {channel, word, ...}, got " + type_phrase(list));
-    std::vector<ChannelWord> words;
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      const std::string p = path + "[" + std::to_string(i) + "]";
-      const Json& w = list[i];
-      check_keys(w, p, {"channel", "word", "decimals", "every_move", "required"});
-      ChannelWord cw;
-      cw.channel = required_string(w, p, "channel", 64);
-      cw.word = required_string(w, p, "word", 8);
-      if (!std::all_of(cw.word.begin(), cw.word.end(), [](char c) { return c >= 'A' && c <= 'Z'; }))
-        fail(child(p, "word"), "must be upper-case letters, got " + in_quotes(cw.word));
-      if (w.contains("decimals")) cw.decimals = integer(w.at("decimals"), child(p, "decimals"), 0, 9);
-      if (w.contains("every_move"))
-        cw.every_move = boolean(w.at("every_move"), child(p, "every_move"));
-      if (w.contains("required")) cw.required = boolean(w.at("required"), child(p, "required"));
-      words.push_back(std::move(cw));
-    }
-    return words;
-  }
-
-  static std::string child(const std::string& path, std::string_view key) {
-    return path.empty() ? std::string(key) : path + "." + std::string(key);
-  }
-
- private:
-  std::string required_string(const Json& j, const std::string& path, const char* key,
-                              std::size_t max_length) const {
-    if (!j.contains(key)) fail(child(path, key), "missing (required)");
-    std::string s = string(j.at(key), child(path, key), max_length);
-    if (s.empty()) fail(child(path, key), "must not be empty");
-    return s;
-  }
-
-  const SettingFail& fail_;
-};
-
-// ---------------------------------------------------------------------------------------------
 // The table: one row per key, with the setter that reads the JSON value into the target.
 
-using Setter = std::function<void(SettingTargets&, const Json&, const std::string& path,
-                                  const ValueReader&, const SettingInfo&)>;
+using Setter = SettingSetter;
 
 struct Row {
   SettingInfo info;
@@ -200,13 +42,21 @@ struct Row {
 template <class T>
 T& target(SettingTargets& t);
 template <>
-ProcessSettings& target(SettingTargets& t) { return *t.process; }
+ProcessSettings& target(SettingTargets& t) {
+  return *t.process;
+}
 template <>
-RegionOverrides& target(SettingTargets& t) { return *t.region; }
+RegionOverrides& target(SettingTargets& t) {
+  return *t.region;
+}
 template <>
-OutputSettings& target(SettingTargets& t) { return *t.output; }
+OutputSettings& target(SettingTargets& t) {
+  return *t.output;
+}
 template <>
-fields::SdfSettings& target(SettingTargets& t) { return *t.fields; }
+fields::SdfSettings& target(SettingTargets& t) {
+  return *t.fields;
+}
 
 template <class T>
 constexpr SettingGroup group_of() {
@@ -265,13 +115,12 @@ std::string text_of(const V& v) {
 
 /// A number (Access: T& → double& or std::optional<double>&).
 template <class T, class Access>
-Row number(std::string key, const std::string& member, Access access, Range range,
-           std::string unit, std::string doc) {
-  Row row{info<T>(std::move(key), member, SettingType::Number, std::move(unit), std::move(doc)),
-          [access](SettingTargets& t, const Json& j, const std::string& path,
-                   const ValueReader& r, const SettingInfo& i) {
-            access(target<T>(t)) = r.number(j, path, range_of(i));
-          }};
+Row number(std::string key, const std::string& member, Access access, Range range, std::string unit,
+           std::string doc) {
+  Row row{
+      info<T>(std::move(key), member, SettingType::Number, std::move(unit), std::move(doc)),
+      [access](SettingTargets& t, const Json& j, const std::string& path, const ValueReader& r,
+               const SettingInfo& i) { access(target<T>(t)) = r.number(j, path, range_of(i)); }};
   set_range(row.info, range);
   using V = std::remove_reference_t<decltype(access(defaults<T>()))>;
   if constexpr (std::is_same_v<V, double>) row.info.default_text = text_of(access(defaults<T>()));
@@ -281,10 +130,8 @@ Row number(std::string key, const std::string& member, Access access, Range rang
 template <class T, class Access>
 Row fraction(std::string key, const std::string& member, Access access, std::string doc) {
   Row row{info<T>(std::move(key), member, SettingType::Fraction, "", std::move(doc)),
-          [access](SettingTargets& t, const Json& j, const std::string& path,
-                   const ValueReader& r, const SettingInfo&) {
-            access(target<T>(t)) = r.fraction(j, path);
-          }};
+          [access](SettingTargets& t, const Json& j, const std::string& path, const ValueReader& r,
+                   const SettingInfo&) { access(target<T>(t)) = r.fraction(j, path); }};
   set_range(row.info, Range::closed(0, 1));
   using V = std::remove_reference_t<decltype(access(defaults<T>()))>;
   if constexpr (std::is_same_v<V, double>) row.info.default_text = text_of(access(defaults<T>()));
@@ -295,8 +142,8 @@ template <class T, class Access>
 Row integer(std::string key, const std::string& member, Access access, int lo, int hi,
             std::string unit, std::string doc) {
   Row row{info<T>(std::move(key), member, SettingType::Integer, std::move(unit), std::move(doc)),
-          [access](SettingTargets& t, const Json& j, const std::string& path,
-                   const ValueReader& r, const SettingInfo& i) {
+          [access](SettingTargets& t, const Json& j, const std::string& path, const ValueReader& r,
+                   const SettingInfo& i) {
             access(target<T>(t)) =
                 r.integer(j, path, static_cast<int>(i.min), static_cast<int>(i.max));
           }};
@@ -309,10 +156,8 @@ Row integer(std::string key, const std::string& member, Access access, int lo, i
 template <class T, class Access>
 Row boolean(std::string key, const std::string& member, Access access, std::string doc) {
   Row row{info<T>(std::move(key), member, SettingType::Boolean, "", std::move(doc)),
-          [access](SettingTargets& t, const Json& j, const std::string& path,
-                   const ValueReader& r, const SettingInfo&) {
-            access(target<T>(t)) = r.boolean(j, path);
-          }};
+          [access](SettingTargets& t, const Json& j, const std::string& path, const ValueReader& r,
+                   const SettingInfo&) { access(target<T>(t)) = r.boolean(j, path); }};
   using V = std::remove_reference_t<decltype(access(defaults<T>()))>;
   if constexpr (std::is_same_v<V, bool>) row.info.default_text = text_of(access(defaults<T>()));
   return row;
@@ -355,13 +200,12 @@ Row text(std::string key, const std::string& member, Access access, std::size_t 
 template <class T, class Access>
 Row code_block(std::string key, const std::string& member, Access access, std::string doc) {
   return {info<T>(std::move(key), member, SettingType::CodeBlock, "", std::move(doc)),
-          [access](SettingTargets& t, const Json& j, const std::string& path,
-                   const ValueReader& r, const SettingInfo&) {
-            access(target<T>(t)) = r.code_block(j, path);
-          }};
+          [access](SettingTargets& t, const Json& j, const std::string& path, const ValueReader& r,
+                   const SettingInfo&) { access(target<T>(t)) = r.code_block(j, path); }};
 }
 
-#define ACCESS(T, expr) [](T & s) -> auto& { return s.expr; }
+#define ACCESS(T, expr) \
+  [](T & s) -> auto& { return s.expr; }
 #define PROCESS(expr) ACCESS(ProcessSettings, expr)
 #define REGION(expr) ACCESS(RegionOverrides, expr)
 #define OUTPUT(expr) ACCESS(OutputSettings, expr)
@@ -395,13 +239,11 @@ std::vector<Row> process_rows() {
   rows.push_back(number<P>("infill_angle_deg", "infill_angle_deg", PROCESS(infill_angle_deg),
                            Range::closed(-360, 360), "deg",
                            "raster direction of layer 0's infill, from +X counter-clockwise"));
-  rows.push_back(choice<P, InfillPattern>("infill_pattern", "infill_pattern",
-                                          PROCESS(infill_pattern),
-                                          {{"lines", InfillPattern::Lines},
-                                           {"grid", InfillPattern::Grid}},
-                                          {"concentric"},
-                                          "`lines`: one direction per layer; `grid`: two "
-                                          "perpendicular directions every layer"));
+  rows.push_back(choice<P, InfillPattern>(
+      "infill_pattern", "infill_pattern", PROCESS(infill_pattern),
+      {{"lines", InfillPattern::Lines}, {"grid", InfillPattern::Grid}}, {"concentric"},
+      "`lines`: one direction per layer; `grid`: two "
+      "perpendicular directions every layer"));
   rows.push_back(boolean<P>("alternate_angle", "alternate_angle", PROCESS(alternate_angle),
                             "turn the sparse infill by 90° on every odd layer"));
   rows.push_back(boolean<P>("zigzag", "zigzag", PROCESS(zigzag),
@@ -419,8 +261,8 @@ std::vector<Row> process_rows() {
                            "inner loops (insets), a settings part's loops, thin-wall beads"));
   rows.push_back(number<P>("speeds.infill_mm_s", "speeds.infill_mm_s", PROCESS(speeds.infill_mm_s),
                            speed, "mm/s", "sparse infill"));
-  rows.push_back(number<P>("speeds.skin_mm_s", "speeds.skin_mm_s", PROCESS(speeds.skin_mm_s),
-                           speed, "mm/s", "solid top and bottom skin"));
+  rows.push_back(number<P>("speeds.skin_mm_s", "speeds.skin_mm_s", PROCESS(speeds.skin_mm_s), speed,
+                           "mm/s", "solid top and bottom skin"));
   rows.push_back(number<P>("speeds.first_layer_mm_s", "speeds.first_layer_mm_s",
                            PROCESS(speeds.first_layer_mm_s), Range::non_negative(10000), "mm/s",
                            "every deposition move of layer 0 (0 = each kind's own speed)"));
@@ -430,8 +272,8 @@ std::vector<Row> process_rows() {
                            PROCESS(min_feature_width_mm), Range::non_negative(100), "mm",
                            "thin parts narrower than this are not printed; < bead_width_mm")
                      .with_default("min(0.15, 0.3 × bead_width_mm)"));
-  rows.push_back(number<P>("min_path_length_mm", "min_path_length_mm",
-                           PROCESS(min_path_length_mm), Range::non_negative(1000), "mm",
+  rows.push_back(number<P>("min_path_length_mm", "min_path_length_mm", PROCESS(min_path_length_mm),
+                           Range::non_negative(1000), "mm",
                            "shorter deposition paths are dropped"));
   rows.push_back(number<P>("min_area_mm2", "min_area_mm2", PROCESS(min_area_mm2),
                            Range::non_negative(1e6), "mm²",
@@ -450,8 +292,8 @@ std::vector<Row> process_rows() {
   rows.push_back(number<P>("min_segment_mm", "min_segment_mm", PROCESS(min_segment_mm),
                            Range::positive(1000), "mm", "shortest graded sub-segment")
                      .not_in_slice(kGradingOnly));
-  rows.push_back(number<P>("lead_mm", "lead_mm", PROCESS(lead_mm), Range::non_negative(1000),
-                           "mm", "set-point changes are issued this far ahead")
+  rows.push_back(number<P>("lead_mm", "lead_mm", PROCESS(lead_mm), Range::non_negative(1000), "mm",
+                           "set-point changes are issued this far ahead")
                      .not_in_slice(kGradingOnly));
   rows.push_back(number<P>("latency_s", "latency_s", PROCESS(latency_s), Range::non_negative(100),
                            "s",
@@ -512,14 +354,14 @@ std::vector<Row> output_rows() {
                             "digits after the point of X, Y, Z"));
   rows.push_back(integer<O>("feed_decimals", "gcode.feed_decimals", OUTPUT(gcode.feed_decimals), 0,
                             6, "", "digits after the point of F (mm/min)"));
-  rows.push_back(Row{info<O>("channel_words", "gcode.channel_words", SettingType::ChannelWords, "",
-                             "channel → word mapping: `word` upper-case letters (≤ 8), "
-                             "`decimals` [0, 9] (2), `every_move` (true), `required` (true)"),
-                     [](SettingTargets& t, const Json& j, const std::string& path,
-                        const ValueReader& r, const SettingInfo&) {
-                       t.output->gcode.channel_words = r.channel_words(j, path);
-                     }}
-                     .with_default("dialect's"));
+  rows.push_back(Row{
+      info<O>("channel_words", "gcode.channel_words", SettingType::ChannelWords, "",
+              "channel → word mapping: `word` upper-case letters (≤ 8), "
+              "`decimals` [0, 9] (2), `every_move` (true), `required` (true)"),
+      [](SettingTargets& t, const Json& j, const std::string& path, const ValueReader& r,
+         const SettingInfo&) {
+        t.output->gcode.channel_words = r.channel_words(j, path);
+      }}.with_default("dialect's"));
   rows.push_back(choice<O, std::optional<GcodeTypeNames>>(
                      "type_names", "gcode.type_names", OUTPUT(gcode.type_names),
                      {{"prusa", GcodeTypeNames::Prusa}, {"cura", GcodeTypeNames::Cura}}, {},
@@ -551,22 +393,22 @@ std::vector<Row> output_rows() {
   rows.push_back(integer<O>("esp_decimals", "gcode.esp_decimals", OUTPUT(gcode.esp_decimals), 0, 9,
                             "", "digits of the default ESP word")
                      .only({GcodeDialect::DedEsp}));
-  rows.push_back(integer<O>("power_decimals", "gcode.power_decimals",
-                            OUTPUT(gcode.power_decimals), 0, 9, "",
-                            "digits of the default S word (watts)")
+  rows.push_back(integer<O>("power_decimals", "gcode.power_decimals", OUTPUT(gcode.power_decimals),
+                            0, 9, "", "digits of the default S word (watts)")
                      .only({GcodeDialect::LaserPower}));
   rows.push_back(number<O>("filament_diameter_mm", "gcode.filament_diameter_mm",
                            OUTPUT(gcode.filament_diameter_mm), Range::positive(50), "mm",
                            "feedstock diameter (E = bead volume / filament area)")
                      .only(marlin));
   rows.push_back(boolean<O>("relative_extrusion", "gcode.relative_extrusion",
-                            OUTPUT(gcode.relative_extrusion), "M83 relative E (false: M82 absolute)")
+                            OUTPUT(gcode.relative_extrusion),
+                            "M83 relative E (false: M82 absolute)")
                      .only(marlin));
-  rows.push_back(choice<O, BeadArea>("bead_area", "gcode.bead_area", OUTPUT(gcode.bead_area),
-                                     {{"stadium", BeadArea::Stadium},
-                                      {"rectangle", BeadArea::Rectangle}},
-                                     {}, "bead cross-section from width and layer height")
-                     .only(marlin));
+  rows.push_back(
+      choice<O, BeadArea>("bead_area", "gcode.bead_area", OUTPUT(gcode.bead_area),
+                          {{"stadium", BeadArea::Stadium}, {"rectangle", BeadArea::Rectangle}}, {},
+                          "bead cross-section from width and layer height")
+          .only(marlin));
   rows.push_back(integer<O>("extrusion_decimals", "gcode.extrusion_decimals",
                             OUTPUT(gcode.extrusion_decimals), 0, 9, "",
                             "digits after the point of E")
@@ -598,18 +440,18 @@ std::vector<Row> fields_rows() {
   using F = fields::SdfSettings;
   std::vector<Row> rows;
   rows.push_back(number<F>("voxel_mm", "voxel_mm", FIELDS(voxel_mm), Range::closed(0.001, 100),
-                           "mm", "voxel size of every part's distance grid (a part's own "
-                                 "`voxel_mm` overrides it)"));
+                           "mm",
+                           "voxel size of every part's distance grid (a part's own "
+                           "`voxel_mm` overrides it)"));
   // Before the two specific bands, which override it.
-  rows.push_back(Row{info<F>("band_voxels", "exterior_band_voxels, interior_band_voxels",
-                             SettingType::Number, "voxels",
-                             "sets both bands below (a specific band overrides it)"),
-                     [](SettingTargets& t, const Json& j, const std::string& path,
-                        const ValueReader& r, const SettingInfo& i) {
-                       t.fields->exterior_band_voxels = t.fields->interior_band_voxels =
-                           r.number(j, path, range_of(i));
-                     }}
-                     .with_default("3"));
+  rows.push_back(Row{
+      info<F>("band_voxels", "exterior_band_voxels, interior_band_voxels", SettingType::Number,
+              "voxels", "sets both bands below (a specific band overrides it)"),
+      [](SettingTargets& t, const Json& j, const std::string& path, const ValueReader& r,
+         const SettingInfo& i) {
+        t.fields->exterior_band_voxels = t.fields->interior_band_voxels =
+            r.number(j, path, range_of(i));
+      }}.with_default("3"));
   set_range(rows.back().info, Range::closed(1, 1000));
   rows.push_back(number<F>("exterior_band_voxels", "exterior_band_voxels",
                            FIELDS(exterior_band_voxels), Range::closed(1, 1000), "voxels",
@@ -651,26 +493,6 @@ const Table& table() {
     return out;
   }();
   return t;
-}
-
-std::string head(const std::string& key) { return key.substr(0, key.find('.')); }
-
-std::string dialect_list(const std::vector<GcodeDialect>& dialects, const char* sep) {
-  std::vector<std::string> names;
-  for (GcodeDialect d : dialects) names.push_back(in_quotes(to_string(d)));
-  return join(names, sep);
-}
-
-// Checks between keys of one group, after all of them are read.
-void check_process(const ProcessSettings& p, const std::string& path, const ValueReader& r) {
-  if (p.min_feature_width_mm && *p.min_feature_width_mm >= p.bead_width_mm)
-    r.fail(ValueReader::child(path, "min_feature_width_mm"),
-           "must be less than bead_width_mm (" + format_number(p.bead_width_mm) + "), got " +
-               format_number(*p.min_feature_width_mm));
-  if (p.simplify_tolerance_mm >= 0.5 * p.bead_width_mm)
-    r.fail(ValueReader::child(path, "simplify_tolerance_mm"),
-           "must be less than half of bead_width_mm (" + format_number(0.5 * p.bead_width_mm) +
-               "), got " + format_number(p.simplify_tolerance_mm));
 }
 
 }  // namespace
@@ -717,53 +539,12 @@ std::string_view to_string(SettingType type) {
 
 std::span<const SettingInfo> settings_table() { return table().infos; }
 
+std::span<const SettingSetter> setting_setters() { return table().setters; }
+
 const SettingInfo* find_setting(SettingGroup group, std::string_view key) {
   for (const SettingInfo& i : table().infos)
     if (i.group == group && i.key == key) return &i;
   return nullptr;
-}
-
-void read_settings(SettingGroup group, const Json& object, const std::string& path,
-                   SettingTargets targets, const SettingFail& fail) {
-  const ValueReader reader(fail);
-  const Table& t = table();
-  // Allowed keys per nesting level: "" for the group object, "speeds" for process.speeds.
-  std::vector<std::string> top;
-  std::vector<std::pair<std::string, std::vector<std::string>>> nested;
-  for (const SettingInfo& i : t.infos) {
-    if (i.group != group) continue;
-    const std::string h = head(i.key);
-    if (std::find(top.begin(), top.end(), h) == top.end()) top.push_back(h);
-    if (h.size() == i.key.size()) continue;
-    auto it = std::find_if(nested.begin(), nested.end(), [&](const auto& n) { return n.first == h; });
-    if (it == nested.end()) it = nested.insert(nested.end(), {h, {}});
-    it->second.push_back(i.key.substr(h.size() + 1));
-  }
-  reader.check_keys(object, path, top);
-  for (const auto& [h, keys] : nested)
-    if (object.contains(h)) reader.check_keys(object.at(h), ValueReader::child(path, h), keys);
-
-  for (std::size_t k = 0; k < t.infos.size(); ++k) {
-    const SettingInfo& i = t.infos[k];
-    if (i.group != group) continue;
-    const std::string h = head(i.key);
-    if (!object.contains(h)) continue;
-    const Json* value = &object.at(h);
-    if (h.size() != i.key.size()) {
-      const std::string rest = i.key.substr(h.size() + 1);
-      if (!value->contains(rest)) continue;
-      value = &value->at(rest);
-    }
-    const std::string where = ValueReader::child(path, i.key);
-    if (group == SettingGroup::Output && !i.dialects.empty()) {
-      const GcodeDialect d = targets.output->gcode.dialect;
-      if (std::find(i.dialects.begin(), i.dialects.end(), d) == i.dialects.end())
-        reader.fail(where, "only for dialect " + dialect_list(i.dialects, " or ") +
-                               " (this job's dialect is " + in_quotes(to_string(d)) + ")");
-    }
-    t.setters[k](targets, *value, where, reader, i);
-  }
-  if (group == SettingGroup::Process) check_process(*targets.process, path, reader);
 }
 
 namespace {
@@ -782,8 +563,8 @@ std::string settings_markdown(SettingGroup group) {
     switch (i.type) {
       case SettingType::Number:
       case SettingType::Integer:
-        return std::string(i.min_open ? "(" : "[") + doc_number(i.min) + ", " +
-               doc_number(i.max) + (i.max_open ? ")" : "]");
+        return std::string(i.min_open ? "(" : "[") + doc_number(i.min) + ", " + doc_number(i.max) +
+               (i.max_open ? ")" : "]");
       case SettingType::Fraction:
         return "[0, 1] or `\"0%\"`..`\"100%\"`";
       case SettingType::Boolean:
@@ -806,7 +587,8 @@ std::string settings_markdown(SettingGroup group) {
   };
   auto default_text = [](const SettingInfo& i) {
     if (i.type == SettingType::Choice && !i.default_text.empty() &&
-        i.default_text.find(' ') == std::string::npos && i.default_text.find('\'') == std::string::npos)
+        i.default_text.find(' ') == std::string::npos &&
+        i.default_text.find('\'') == std::string::npos)
       return "`" + i.default_text + "`";
     return i.default_text;
   };
@@ -837,8 +619,8 @@ RegionSettings region_settings_for(const ProcessSettings& p, const GcodeOptions&
   r.outer_perimeter_first = p.outer_perimeter_first;
   r.infill_density = p.infill_density;
   r.infill_angle_deg = p.infill_angle_deg;
-  r.infill_pattern =
-      p.infill_pattern == InfillPattern::Grid ? vgrade::InfillPattern::Grid : vgrade::InfillPattern::Lines;
+  r.infill_pattern = p.infill_pattern == InfillPattern::Grid ? vgrade::InfillPattern::Grid
+                                                             : vgrade::InfillPattern::Lines;
   r.alternate_angle = p.alternate_angle;
   r.zigzag = p.zigzag;
   r.top_solid_layers = p.top_solid_layers;
@@ -861,93 +643,6 @@ RegionSettings region_settings_for(const ProcessSettings& p, const GcodeOptions&
 
 RegionSettings region_settings_for(const Job& job) {
   return region_settings_for(job.process, job.output.gcode, job.source.string());
-}
-
-void apply_assignments(CommandLineSettings& settings, std::span<const std::string> assignments) {
-  auto keys_text = [] {
-    std::string s;
-    for (const std::string& k : assignable_keys()) s += (s.empty() ? "" : ", ") + k;
-    return s;
-  };
-  Json process = Json::object(), output = Json::object();
-  for (const std::string& a : assignments) {
-    const std::size_t eq = a.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw InputError("--set", "", "expected key=value, got '" + a + "'; valid keys: " + keys_text());
-    std::string key = a.substr(0, eq);
-    const std::string value = a.substr(eq + 1);
-    const SettingInfo* info = nullptr;
-    for (SettingGroup g : {SettingGroup::Process, SettingGroup::Output}) {
-      const std::string prefix = std::string(to_string(g)) + ".";
-      const std::string bare = key.rfind(prefix, 0) == 0 ? key.substr(prefix.size()) : key;
-      if ((info = find_setting(g, bare))) {
-        key = bare;
-        break;
-      }
-    }
-    if (!info)
-      throw InputError("--set", key, "unknown key; valid keys: " + keys_text());
-    if (!info->slice_refusal.empty())
-      throw InputError("--set", key, "not taken here: " + info->slice_refusal);
-    // The value as the job file would hold it: text keys take it verbatim, others are JSON
-    // (a number, true, [..]) or else a string ("20%", "grid").
-    Json v;
-    switch (info->type) {
-      case SettingType::Text:
-      case SettingType::Choice:
-        v = value;
-        break;
-      case SettingType::CodeBlock: {
-        std::string lines;
-        for (std::size_t i = 0; i < value.size(); ++i) {
-          if (value[i] == '\\' && i + 1 < value.size() && value[i + 1] == 'n') {
-            lines += '\n';
-            ++i;
-          } else {
-            lines += value[i];
-          }
-        }
-        v = lines;
-        break;
-      }
-      default:
-        v = Json::parse(value, nullptr, false);
-        if (v.is_discarded()) v = value;
-        break;
-    }
-    Json& group = info->group == SettingGroup::Process ? process : output;
-    const std::string h = head(key);
-    if (h.size() == key.size()) {
-      group[key] = std::move(v);
-    } else {
-      if (!group.contains(h)) group[h] = Json::object();
-      group[h][key.substr(h.size() + 1)] = std::move(v);
-    }
-  }
-  const SettingFail fail = [](const std::string& path, const std::string& message) {
-    throw InputError("--set", path, message);
-  };
-  SettingTargets targets;
-  targets.process = &settings.process;
-  targets.output = &settings.output;
-  // The dialect first, so that the dialect keys are checked against the final one.
-  if (output.contains("dialect")) {
-    Json d = Json::object();
-    d["dialect"] = output["dialect"];
-    read_settings(SettingGroup::Output, d, "", targets, fail);
-    output.erase("dialect");
-  }
-  read_settings(SettingGroup::Process, process, "", targets, fail);
-  read_settings(SettingGroup::Output, output, "", targets, fail);
-}
-
-std::vector<std::string> assignable_keys() {
-  std::vector<std::string> keys;
-  for (const SettingInfo& i : table().infos)
-    if ((i.group == SettingGroup::Process || i.group == SettingGroup::Output) &&
-        i.slice_refusal.empty())
-      keys.push_back(i.key);
-  return keys;
 }
 
 }  // namespace vgrade::io

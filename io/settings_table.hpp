@@ -53,7 +53,7 @@ struct SettingInfo {
   std::string key;     ///< dotted path inside the group, e.g. "speeds.perimeter_mm_s"
   std::string member;  ///< the C++ member it sets, e.g. "ProcessSettings::speeds.perimeter_mm_s"
   SettingType type = SettingType::Number;
-  double min = 0.0, max = 0.0;          ///< Number, Integer
+  double min = 0.0, max = 0.0;  ///< Number, Integer
   bool min_open = false, max_open = false;
   std::vector<std::string> choices;      ///< Choice: every accepted name
   std::vector<std::string> unsupported;  ///< Choice: names refused as "not supported yet"

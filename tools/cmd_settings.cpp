@@ -32,8 +32,8 @@ void print_list() {
     for (const io::SettingInfo& s : io::settings_table()) {
       if (s.group != g) continue;
       std::cout << "  " << s.key << " (" << io::to_string(s.type)
-                << (s.unit.empty() ? "" : ", " + s.unit) << "; default " << s.default_text
-                << ")  " << s.doc << "\n";
+                << (s.unit.empty() ? "" : ", " + s.unit) << "; default " << s.default_text << ")  "
+                << s.doc << "  [" << s.member << "]\n";
     }
   }
 }

@@ -218,7 +218,8 @@ void add_slice_options(CLI::App* cmd, SliceCommandOptions& o) {
   cmd->add_option("--infill-density", o.infill_density,
                   "Sparse infill density, a fraction 0..1 or a percentage such as 20%\n"
                   "(= --set infill_density; default " + default_of("infill_density") +
-                      " = solid)");
+                      " = solid)")
+      ->type_name("FRACTION");
   cmd->add_option("--set", o.assignments,
                   "KEY=VALUE for any process or output key of a job file, relative to its\n"
                   "group (repeatable; later wins), e.g. speeds.perimeter_mm_s=25,\n"

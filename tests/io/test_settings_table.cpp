@@ -1,7 +1,6 @@
 // The settings table (io/settings_table.hpp): docs generated from it, every key accepted by a
 // job changes the outputs (or is refused as not supported yet), --set and job files agree.
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -130,33 +129,35 @@ struct WalkFixture {
   Json base_job(const KeySample& s) const {
     const std::string channel = s.dialect == "laser-power" ? "power_w" : "esp";
     const double nominal = channel == "esp" ? 1.0 : 1000.0;
-    Json job = {
-        {"version", 1},
-        {"name", "walk"},
-        {"parts",
-         {{{"name", "build"}, {"role", "build"}, {"mesh", "build.stl"}},
-          {{"name", "blob"}, {"role", "child"}, {"mesh", "blob.stl"}},
-          {{"name", "half"}, {"role", "settings"}, {"mesh", "half.stl"}, {"settings", Json::object()}}}},
-        {"process",
-         {{"layer_height_mm", 1.0},
-          {"bead_width_mm", 1.0},
-          {"perimeters", 2},
-          {"infill_density", 0.5},
-          {"top_solid_layers", 1},
-          {"bottom_solid_layers", 1}}},
-        {"output", {{"dialect", s.dialect}}},
-        {"fields", {{"voxel_mm", 0.5}}},
-        {"channels",
-         {{channel,
-           {{"nominal", nominal},
-            {"tolerance", nominal * 0.01},
-            {"fields",
-             {{{"type", "region"}, {"mesh", "blob"}, {"value", nominal * 1.5}},
-              {{"type", "ramp"},
-               {"d_from_mm", -2.0},
-               {"d_to_mm", 0.0},
-               {"value_from", nominal * 1.2},
-               {"value_to", nominal * 0.8}}}}}}}}};
+    Json job = {{"version", 1},
+                {"name", "walk"},
+                {"parts",
+                 {{{"name", "build"}, {"role", "build"}, {"mesh", "build.stl"}},
+                  {{"name", "blob"}, {"role", "child"}, {"mesh", "blob.stl"}},
+                  {{"name", "half"},
+                   {"role", "settings"},
+                   {"mesh", "half.stl"},
+                   {"settings", Json::object()}}}},
+                {"process",
+                 {{"layer_height_mm", 1.0},
+                  {"bead_width_mm", 1.0},
+                  {"perimeters", 2},
+                  {"infill_density", 0.5},
+                  {"top_solid_layers", 1},
+                  {"bottom_solid_layers", 1}}},
+                {"output", {{"dialect", s.dialect}}},
+                {"fields", {{"voxel_mm", 0.5}}},
+                {"channels",
+                 {{channel,
+                   {{"nominal", nominal},
+                    {"tolerance", nominal * 0.01},
+                    {"fields",
+                     {{{"type", "region"}, {"mesh", "blob"}, {"value", nominal * 1.5}},
+                      {{"type", "ramp"},
+                       {"d_from_mm", -2.0},
+                       {"d_to_mm", 0.0},
+                       {"value_from", nominal * 1.2},
+                       {"value_to", nominal * 0.8}}}}}}}}};
     for (const auto& [k, v] : s.base_output) job["output"][k] = Json::parse(v);
     return job;
   }
@@ -285,7 +286,8 @@ TEST_CASE("fractions: a number in [0, 1] or a percentage, the same in jobs and -
   no_files.check_files_exist = false;
   auto job_with = [&](const std::string& density) {
     return io::parse_job(R"({"version": 1, "name": "x", "parts": [{"name": "b", "role": "build",
-        "mesh": "b.stl"}], "process": {"infill_density": )" + density + "}}",
+        "mesh": "b.stl"}], "process": {"infill_density": )" +
+                             density + "}}",
                          "job.json", ".", no_files);
   };
   CHECK(job_with("0.2").process.infill_density == Approx(0.2));
