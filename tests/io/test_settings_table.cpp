@@ -14,99 +14,19 @@
 #include "io/job_runner.hpp"
 #include "io/mesh_writer.hpp"
 #include "io/settings_table.hpp"
+#include "settings_samples.hpp"
 #include "test_support.hpp"
 
 using namespace vgrade;
+using test::KeySample;
+using test::key_id;
+using test::samples;
 using Json = nlohmann::ordered_json;
 
 namespace {
 
 constexpr io::SettingGroup kGroups[] = {io::SettingGroup::Process, io::SettingGroup::Region,
                                         io::SettingGroup::Output, io::SettingGroup::Fields};
-
-/// One non-default value of a key, the dialect it shows in and what else the base job needs
-/// for it to show (e.g. a retraction length before a retraction speed can matter).
-struct KeySample {
-  KeySample(std::string v, std::string d = "ded-esp", std::map<std::string, std::string> o = {})
-      : value(std::move(v)), dialect(std::move(d)), base_output(std::move(o)) {}
-  std::string value;  ///< JSON text
-  std::string dialect;
-  std::map<std::string, std::string> base_output;  ///< extra output keys of the base job
-};
-
-std::string key_id(const io::SettingInfo& s) {
-  return std::string(io::to_string(s.group)) + "." + s.key;
-}
-
-// Every key of the table must be here (the test fails for a key without a sample).
-const std::map<std::string, KeySample>& samples() {
-  static const std::map<std::string, KeySample> m = {
-      {"process.layer_height_mm", {"0.8"}},
-      {"process.first_layer_height_mm", {"0.6"}},
-      {"process.bead_width_mm", {"0.9"}},
-      {"process.perimeters", {"1"}},
-      {"process.outer_perimeter_first", {"true"}},
-      {"process.infill_density", {"\"30%\""}},
-      {"process.infill_angle_deg", {"10"}},
-      {"process.infill_pattern", {"\"grid\""}},
-      {"process.alternate_angle", {"false"}},
-      {"process.zigzag", {"false"}},
-      {"process.top_solid_layers", {"2"}},
-      {"process.bottom_solid_layers", {"2"}},
-      {"process.speeds.outer_perimeter_mm_s", {"3"}},
-      {"process.speeds.perimeter_mm_s", {"4"}},
-      {"process.speeds.infill_mm_s", {"5"}},
-      {"process.speeds.skin_mm_s", {"6"}},
-      {"process.speeds.first_layer_mm_s", {"2"}},
-      {"process.skeleton", {"false"}},
-      {"process.min_feature_width_mm", {"0.85"}},
-      {"process.min_path_length_mm", {"3"}},
-      {"process.min_area_mm2", {"10"}},  // the fin is 8 mm² per layer
-      {"process.simplify_tolerance_mm", {"0.4"}},
-      {"process.slicing_direction", {"[1, 0, 0]"}},
-      {"process.min_segment_mm", {"2"}},
-      {"process.lead_mm", {"1"}},
-      {"process.latency_s", {"0.1"}},
-      {"process.setpoint_ramp_mm", {"2"}},
-      {"region.infill_density", {"\"90%\""}},
-      {"region.infill_angle_deg", {"10"}},
-      {"region.perimeters", {"1"}},
-      {"region.infill", {"false"}},
-      {"output.dialect", {"\"marlin\""}},
-      {"output.gcode_file", {"\"other.gcode\""}},
-      {"output.coordinate_decimals", {"2"}},
-      {"output.feed_decimals", {"1"}},
-      {"output.channel_words", {R"([{"channel": "esp", "word": "Q"}])"}},
-      {"output.type_names", {"\"prusa\""}},
-      {"output.travel_speed_mm_s", {"100"}},
-      {"output.z_hop_mm", {"1"}},
-      {"output.start_code", {R"(["G28", "G90"])"}},
-      {"output.end_code", {"\"M2\""}},
-      {"output.header", {"false"}},
-      {"output.generator", {"\"test\""}},
-      {"output.process_on_code", {"\"M4\""}},
-      {"output.process_off_code", {"\"M6\""}},
-      {"output.esp_decimals", {"3"}},
-      {"output.power_decimals", {"2", "laser-power"}},
-      {"output.filament_diameter_mm", {"2.85", "marlin"}},
-      {"output.relative_extrusion", {"false", "marlin"}},
-      {"output.bead_area", {"\"rectangle\"", "marlin"}},
-      {"output.extrusion_decimals", {"3", "marlin"}},
-      {"output.retract_length_mm", {"1", "marlin"}},
-      {"output.retract_speed_mm_s", {"20", "marlin", {{"retract_length_mm", "1"}}}},
-      {"output.retract_min_travel_mm", {"20", "marlin", {{"retract_length_mm", "1"}}}},
-      {"output.hotend_temperature_c", {"200", "marlin"}},
-      {"output.bed_temperature_c", {"60", "marlin"}},
-      {"fields.voxel_mm", {"0.4"}},
-      {"fields.band_voxels", {"6"}},
-      {"fields.exterior_band_voxels", {"6"}},
-      {"fields.interior_band_voxels", {"30"}},
-      {"fields.fill_interior", {"true"}},
-      {"fields.exact_sections", {"false"}},
-      {"fields.exact_distances", {"false"}},
-  };
-  return m;
-}
 
 /// A small job that exercises every kind of path: a round island (curved outline) with skin
 /// and sparse infill, a thin fin (skeleton beads), a settings part over half the island and a
@@ -115,12 +35,7 @@ struct WalkFixture {
   std::filesystem::path dir = test::scratch_dir("settings-walk");
 
   WalkFixture() {
-    TriangleMesh build = test::make_cylinder(6.0, 4.0, 48);
-    const TriangleMesh fin = test::make_box({9.0, -5.0, 0.0}, {9.8, 5.0, 4.0});
-    const auto offset = static_cast<std::uint32_t>(build.vertices.size());
-    build.vertices.insert(build.vertices.end(), fin.vertices.begin(), fin.vertices.end());
-    for (auto f : fin.faces) build.faces.push_back({f[0] + offset, f[1] + offset, f[2] + offset});
-    io::write_binary_stl(dir / "build.stl", build);
+    io::write_binary_stl(dir / "build.stl", test::walk_build_mesh());
     io::write_binary_stl(dir / "blob.stl", test::make_box({-2, -2, 1}, {2, 2, 3}));
     io::write_binary_stl(dir / "half.stl", test::make_box({-7, -7, -1}, {0, 7, 5}));
   }

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "core/geometry.hpp"
@@ -12,6 +14,7 @@
 #include "io/gcode_writer.hpp"
 #include "io/mesh_reader.hpp"
 #include "io/mesh_writer.hpp"
+#include "settings_samples.hpp"
 #include "test_support.hpp"
 
 using namespace vgrade;
@@ -242,5 +245,58 @@ TEST_CASE("slice -o marlin on Benchy: 240 layers inside the mesh's box", "[tools
   CHECK(p.declared_layer_count == static_cast<int>(io::layer_count(p)));
   CHECK(all_moves_inside(p, box, 1e-3));
   for (const io::GcodeLayer& l : p.layers) CHECK(layer_deposition_mm(l) > 0.0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("slice --set: every process and output key changes the G-code or is refused",
+          "[tools][cli][settings]") {
+  const auto dir = test::scratch_dir("cli-slice-set-walk");
+  const auto mesh = dir / "walk.stl";
+  io::write_binary_stl(mesh, test::walk_build_mesh());
+  // The --set text of a sample: strings bare, a code block's lines joined by \n, JSON else.
+  auto set_text = [](const io::SettingInfo& s, const std::string& sample) {
+    const auto j = nlohmann::json::parse(sample);
+    if (j.is_string()) return j.get<std::string>();
+    if (s.type == io::SettingType::CodeBlock) {
+      std::string lines;
+      for (const auto& line : j) lines += (lines.empty() ? "" : "\\n") + line.get<std::string>();
+      return lines;
+    }
+    return j.dump();
+  };
+  std::map<std::string, std::string> base_gcode;  // by base command
+  std::size_t changed = 0, refused = 0;
+  for (const io::SettingInfo& s : io::settings_table()) {
+    if (s.group != io::SettingGroup::Process && s.group != io::SettingGroup::Output) continue;
+    const auto it = test::samples().find(test::key_id(s));
+    REQUIRE(it != test::samples().end());
+    const test::KeySample& sample = it->second;
+    std::string base = "slice " + quoted(mesh) + " --layer-height 1 --bead-width 1" +
+                       " --infill-density 0.5 --set top_solid_layers=1 --set bottom_solid_layers=1" +
+                       " --syntax " + sample.dialect;
+    for (const auto& [k, v] : sample.base_output) base += " --set " + k + "=" + v;
+    const std::string assignment = s.key + "=" + set_text(s, sample.value);
+    INFO("--set " << assignment << " (" << sample.dialect << ")");
+    const auto out = dir / "out.gcode";
+    if (!s.slice_refusal.empty()) {
+      const auto r = test::run_vgrade(base + " --set " + test::quoted(std::filesystem::path(assignment)) + " -o " + quoted(out));
+      CHECK(r.exit_code == 2);
+      CHECK(r.output.find("not taken here") != std::string::npos);
+      ++refused;
+      continue;
+    }
+    if (!base_gcode.count(base)) {
+      const auto r = test::run_vgrade(base + " -o " + quoted(out));
+      REQUIRE(r.exit_code == 0);
+      base_gcode[base] = test::read_bytes(out);
+    }
+    const auto r = test::run_vgrade(base + " --set " + test::quoted(std::filesystem::path(assignment)) + " -o " + quoted(out));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    CHECK(test::read_bytes(out) != base_gcode[base]);
+    ++changed;
+  }
+  CHECK(changed > 40);
+  CHECK(refused == 8);  // layer heights, direction, the four grading keys, gcode_file
   std::filesystem::remove_all(dir);
 }
