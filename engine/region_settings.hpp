@@ -23,7 +23,9 @@ inline std::string_view to_string(InfillPattern pattern) {
   return pattern == InfillPattern::Grid ? "grid" : "lines";
 }
 
-/// How one region is turned into toolpaths.
+/// How one region is turned into toolpaths. The in-class defaults are the engine's own (used by
+/// engine tests and benchmarks); jobs and `vgrade slice` start from the job file's defaults
+/// (io/settings_table.hpp, mapped by io::region_settings_for).
 struct RegionSettings {
   double bead_width_mm = 0.45;        ///< nominal extrusion width, also the perimeter pitch
   int perimeters = 2;                 ///< closed loops along every contour and hole
