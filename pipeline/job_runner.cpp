@@ -11,6 +11,7 @@
 #include "engine/path_planner.hpp"
 #include "engine/slicer.hpp"
 #include "fields/field_set.hpp"
+#include "io/settings_table.hpp"
 #include "pipeline/attribution.hpp"
 
 namespace vgrade::pipeline {
@@ -23,33 +24,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-RegionSettings region_settings_for(const io::Job& job) {
-  const io::ProcessSettings& p = job.process;
-  RegionSettings r;
-  r.bead_width_mm = p.bead_width_mm;
-  r.perimeters = p.perimeters;
-  r.infill_density = p.infill_density;
-  r.infill_angle_deg = p.infill_angle_deg;
-  switch (p.infill_pattern) {
-    case io::InfillPattern::Lines: r.infill_pattern = vgrade::InfillPattern::Lines; break;
-    case io::InfillPattern::Grid: r.infill_pattern = vgrade::InfillPattern::Grid; break;
-    default:
-      throw InputError(job.source.string(), "process.infill_pattern",
-                       "pattern '" + std::string(to_string(p.infill_pattern)) +
-                           "' is not supported by the planner yet (use lines or grid)");
-  }
-  r.top_solid_layers = p.top_solid_layers;
-  r.bottom_solid_layers = p.bottom_solid_layers;
-  r.perimeter_speed_mm_s = p.speeds.perimeter_mm_s;
-  r.infill_speed_mm_s = p.speeds.infill_mm_s;
-  r.skin_speed_mm_s = p.speeds.skin_mm_s;
-  r.travel_speed_mm_s = job.output.gcode.travel_speed_mm_s > 0
-                            ? job.output.gcode.travel_speed_mm_s : r.travel_speed_mm_s;
-  r.min_feature_width_mm = std::min(r.min_feature_width_mm, 0.3 * r.bead_width_mm);
-  r.validate(job.source.string() + ": process");
-  return r;
 }
 
 /// Adapts a FieldSet to the grader's sampler interface: graded channel i samples job
@@ -130,7 +104,7 @@ ChannelSchema channel_schema(const Job& job) {
 
 Toolpaths plan_build(const Job& job, const std::vector<PlacedPart>& parts,
                      const LayerStack& stack, const ChannelSchema& schema, PlanReport* report) {
-  const RegionSettings region = region_settings_for(job);
+  const RegionSettings region = io::region_settings_for(job);
   const SliceOptions slice = slice_options(job);
   std::vector<SettingsRegion> settings_regions;
   for (std::size_t i = 0; i < parts.size(); ++i) {
@@ -261,7 +235,7 @@ void check_job(const Job& job, std::vector<std::string>* warnings) {
     throw InputError(job.source.string(), part_field(build_index, "mesh"),
                      "the build part gives no layers (flat or empty mesh?)");
   // The planner's settings, as a run maps them (a pattern the planner lacks fails here).
-  region_settings_for(job);
+  io::region_settings_for(job);
   // Fields: compiled, files read and the voxel budget checked, without building a grid.
   // Parts a run evaluates from exact sections need no grid (only their names are read here).
   attributed(job, "channels", [&] {

@@ -239,7 +239,7 @@ TEST_CASE("a voxel budget overrun fails fast and says what to change",
 }
 
 // The gaps of README.md: errors found while running a job should name the job file and the
-// job's JSON path (io/job_runner.cpp re-attributes them).
+// job's JSON path (pipeline/attribution.cpp re-attributes them).
 TEST_CASE("run errors name the job file and its JSON field", "[tools][bad_inputs]") {
   struct Case {
     const char* job;
