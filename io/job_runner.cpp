@@ -18,6 +18,7 @@
 
 #include "core/error.hpp"
 #include "core/hash.hpp"
+#include "engine/clipping.hpp"
 #include "engine/grading.hpp"
 #include "engine/path_planner.hpp"
 #include "engine/placement.hpp"
@@ -592,6 +593,17 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
                                std::to_string(stack.report.open_loops_closed) +
                                " open loops closed, " +
                                std::to_string(stack.report.open_loops_dropped) + " dropped");
+  // Clipping parts: their volume is removed from the build's layers before planning.
+  std::vector<ClippingPart> clipping;
+  for (const PlacedPart& p : parts)
+    if (p.role == PartRole::Clipping)
+      clipping.push_back(slice_clipping_part(p.name, p.mesh, stack, slice));
+  result.clipping = clip_layers(result.stack, clipping);
+  for (std::string& w : clipping_warnings(result.clipping, build.name))
+    summary.warnings.push_back(std::move(w));
+  if (stack.layers.empty())
+    throw InputError(job.source.string(), "parts",
+                     "the clipping parts remove all of build part '" + build.name + "'");
   summary.timings.slice_s = seconds_since(t0);
 
   // Channels: every job channel; ded-esp needs `esp` even when the job grades nothing.
@@ -761,6 +773,7 @@ void write_job_outputs(const Job& job, JobResult& result, const RunOptions& opti
   RunReportInput ri{job,         stack,        result.planned,   graded,
                     result.plan, result.grade, summary.warnings, result.graded_channels};
   if (result.fields) ri.fields = &result.fields->report();
+  if (!result.clipping.parts.empty()) ri.clipping = &result.clipping;
   renders.push_back({"report.json", 0, [&, ri] { return run_report_json(ri); }});
 
   if (options.previews) {

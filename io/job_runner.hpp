@@ -17,6 +17,7 @@
 #include "core/mesh.hpp"
 #include "core/progress.hpp"
 #include "core/transform.hpp"
+#include "engine/clipping.hpp"
 #include "engine/grading.hpp"
 #include "engine/layer_stack.hpp"
 #include "engine/path_planner.hpp"
@@ -68,7 +69,8 @@ struct RunSummary {
 struct JobResult {
   std::vector<PlacedPart> parts;  ///< job order
   std::size_t build_index = 0;
-  LayerStack stack;               ///< the build part's layers
+  LayerStack stack;               ///< the build part's layers, clipping parts removed
+  ClippingReport clipping;        ///< what the clipping parts removed (no parts: empty)
   Toolpaths planned;              ///< ungraded (nominal values)
   Toolpaths graded;
   PlanReport plan;

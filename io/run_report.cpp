@@ -116,6 +116,22 @@ std::string run_report_json(const RunReportInput& in) {
     j["regions"] = regions;
   }
 
+  // What the clipping parts removed from the build's layers (overlapping parts each count
+  // the area they share; the totals count it once).
+  if (in.clipping) {
+    ordered_json parts = ordered_json::array();
+    for (const ClippingPartReport& p : in.clipping->parts)
+      parts.push_back({{"part", p.name},
+                       {"area_removed_mm2", r6(p.area_removed_mm2)},
+                       {"volume_removed_mm3", r6(p.volume_removed_mm3)},
+                       {"layers_touched", p.layers_touched}});
+    j["clipping"] = {{"area_removed_mm2", r6(in.clipping->area_removed_mm2)},
+                     {"volume_removed_mm3", r6(in.clipping->volume_removed_mm3)},
+                     {"layers_emptied", in.clipping->layers_emptied},
+                     {"top_layers_removed", in.clipping->top_layers_removed},
+                     {"parts", parts}};
+  }
+
   // How each part a field reads was evaluated (no timings: the report is deterministic).
   if (in.fields) {
     ordered_json grids = ordered_json::array(), sections = ordered_json::array();
@@ -146,6 +162,9 @@ std::string run_report_json(const RunReportInput& in) {
     lj["z_mm"] = r6(l.z_mm);
     lj["segments"] = l.segment_count();
     lj["deposition_length_mm"] = r6(l.deposition_length_mm());
+    const auto layer = static_cast<std::size_t>(l.index);
+    if (in.clipping && layer < in.clipping->layers.size())
+      lj["clipped_area_mm2"] = r6(in.clipping->layers[layer].area_removed_mm2);
     ordered_json ch = ordered_json::object();
     for (std::size_t c = 0; c < schema.size(); ++c) {
       ChannelTally t;

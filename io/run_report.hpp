@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/clipping.hpp"
 #include "engine/grading.hpp"
 #include "engine/layer_stack.hpp"
 #include "engine/path_planner.hpp"
@@ -27,6 +28,8 @@ struct RunReportInput {
   std::vector<std::string> graded_channels;  ///< names, in GradeReport::channels order
   /// How the fields were evaluated: grids built and parts cut into exact sections.
   const fields::FieldSetReport* fields = nullptr;
+  /// What the clipping parts removed (null: the job has none, and report.json says nothing).
+  const ClippingReport* clipping = nullptr;
 };
 
 /// The report as JSON text (2-space indent, keys in a fixed order, trailing newline).
