@@ -101,6 +101,14 @@ TEST_CASE("run: a clipping part cuts a pocket into the cube and report.json says
   // Less material is printed.
   CHECK(report["deposition_length_mm"].get<double>() <
         report_plain["deposition_length_mm"].get<double>());
+  // The same bytes on one thread.
+  const auto serial = vgrade::test::run_vgrade("run " + quoted(clipped) + " -o " +
+                                               quoted(root / "out-serial") +
+                                               " --no-previews --threads 1 -q");
+  REQUIRE(serial.exit_code == 0);
+  CHECK(read_bytes(root / "out-serial" / "graded-power.gcode") == gcode_clipped);
+  CHECK(read_bytes(root / "out-serial" / "report.json") ==
+        read_bytes(root / "out-clipped" / "report.json"));
   fs::remove_all(root);
 }
 
