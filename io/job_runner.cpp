@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <deque>
@@ -9,6 +10,7 @@
 #include <future>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <type_traits>
@@ -17,6 +19,7 @@
 #include <tbb/task_arena.h>
 
 #include "core/error.hpp"
+#include "core/format.hpp"
 #include "core/hash.hpp"
 #include "engine/clipping.hpp"
 #include "engine/grading.hpp"
@@ -163,6 +166,54 @@ class Placer {
   std::vector<Affine3> own_;
   std::vector<Affine3> world_;
 };
+
+/// Whether any channel's field reads the distance to the build part: a region or ramp on it
+/// (an empty mesh is the build part) or an expression using `d` or `d_<build>`.
+bool fields_read_build_distance(const Job& job, const std::string& build_name) {
+  const auto reads = [&](const fields::FieldSpec& f) {
+    if (const auto* r = std::get_if<fields::RegionField>(&f.kind))
+      return r->mesh.empty() || r->mesh == build_name;
+    if (const auto* r = std::get_if<fields::RampField>(&f.kind))
+      return r->mesh.empty() || r->mesh == build_name;
+    const auto* e = std::get_if<fields::ExpressionField>(&f.kind);
+    if (!e) return false;
+    std::string token;
+    for (const char ch : e->expression + ' ') {
+      if (std::isalnum(static_cast<unsigned char>(ch)) || ch == '_') {
+        token += ch;
+        continue;
+      }
+      if (token == "d" || token == "d_" + build_name) return true;
+      token.clear();
+    }
+    return false;
+  };
+  for (const fields::ChannelSpec& c : job.channels)
+    if (std::any_of(c.fields.begin(), c.fields.end(), reads)) return true;
+  return false;
+}
+
+/// Fields measure distances from the build part's mesh, not from the faces clipping cuts:
+/// a warning with the area removed when both happen.
+std::optional<std::string> clipped_distance_warning(const Job& job, const std::string& build_name,
+                                                    const ClippingReport& clipping) {
+  if (!(clipping.area_removed_mm2 > 0.0) || !fields_read_build_distance(job, build_name))
+    return std::nullopt;
+  return "fields measure distances from build part '" + build_name +
+         "' as meshed, not from the faces the clipping parts cut (" +
+         format_fixed(clipping.area_removed_mm2, 2) +
+         " mm² removed over all layers): near the cuts they take the uncut part's values";
+}
+
+std::string box_text(const BBox3& b) {
+  std::string t;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double lo = axis == 0 ? b.min.x : axis == 1 ? b.min.y : b.min.z;
+    const double hi = axis == 0 ? b.max.x : axis == 1 ? b.max.y : b.max.z;
+    t += (axis ? " × " : "") + format_fixed(lo, 2) + "–" + format_fixed(hi, 2);
+  }
+  return t + " mm";
+}
 
 RegionSettings region_settings_for(const Job& job) {
   const ProcessSettings& p = job.process;
@@ -555,6 +606,14 @@ void check_job(const Job& job, std::vector<std::string>* warnings) {
   if (plan.empty())
     throw InputError(job.source.string(), part_field(build_index, "mesh"),
                      "the build part gives no layers (flat or empty mesh?)");
+  // A clipping part that misses the build part removes nothing (a run says so from its slices).
+  for (const PlacedPart& p : parts)
+    if (warnings && p.role == PartRole::Clipping &&
+        !boxes_overlap(p.mesh.bbox(), build.mesh.bbox()))
+      warnings->push_back("clipping part '" + p.name + "' removes nothing from build part '" +
+                          build.name + "': their bounding boxes do not overlap (" +
+                          box_text(p.mesh.bbox()) + " and " + box_text(build.mesh.bbox()) +
+                          "); check its transform");
   // Fields: compiled, files read and the voxel budget checked, without building a grid.
   // Parts a run evaluates from exact sections need no grid (only their names are read here).
   attributed(job, "channels", [&] {
@@ -601,6 +660,8 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
   result.clipping = clip_layers(result.stack, clipping);
   for (std::string& w : clipping_warnings(result.clipping, build.name))
     summary.warnings.push_back(std::move(w));
+  if (auto w = clipped_distance_warning(job, build.name, result.clipping))
+    summary.warnings.push_back(std::move(*w));
   if (stack.layers.empty())
     throw InputError(job.source.string(), "parts",
                      "the clipping parts remove all of build part '" + build.name + "'");

@@ -60,6 +60,11 @@ TEST_CASE("run: a clipping part cuts a pocket into the cube and report.json says
   CHECK(b.output.find("clipping part 'stray' removes nothing from build part 'cube'") !=
         std::string::npos);
   CHECK(b.output.find("'pocket' removes nothing") == std::string::npos);
+  // The surface ramp reads the cube's distance, measured from its mesh, not from the pocket.
+  CHECK(b.output.find("fields measure distances from build part 'cube' as meshed") !=
+        std::string::npos);
+  CHECK(b.output.find("2000.00 mm² removed") != std::string::npos);
+  CHECK(a.output.find("fields measure distances") == std::string::npos);
 
   const std::string gcode_plain = read_bytes(root / "out-plain" / "graded-power.gcode");
   const std::string gcode_clipped = read_bytes(root / "out-clipped" / "graded-power.gcode");
@@ -109,6 +114,22 @@ TEST_CASE("run: a clipping part cuts a pocket into the cube and report.json says
   CHECK(read_bytes(root / "out-serial" / "graded-power.gcode") == gcode_clipped);
   CHECK(read_bytes(root / "out-serial" / "report.json") ==
         read_bytes(root / "out-clipped" / "report.json"));
+  fs::remove_all(root);
+}
+
+TEST_CASE("validate: a clipping part whose box misses the build part is a warning with numbers",
+          "[tools][cli][clipping]") {
+  const fs::path root = vgrade::test::scratch_dir("cli-clipping-validate");
+  const fs::path job = graded_power_with(root, {{"stray", {100, 100, 0}, {110, 110, 5}},
+                                                {"pocket", {5, 5, 10}, {15, 15, 30.3}}});
+  const auto r = vgrade::test::run_vgrade("validate " + quoted(job));
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  CHECK(r.output.find("clipping part 'stray' removes nothing from build part 'cube': their "
+                      "bounding boxes do not overlap (100.00–110.00 × 100.00–110.00 × "
+                      "0.00–5.00 mm and 0.00–20.00 × 0.00–20.00 × 0.00–20.00 mm)") !=
+        std::string::npos);
+  CHECK(r.output.find("'pocket' removes nothing") == std::string::npos);
   fs::remove_all(root);
 }
 
