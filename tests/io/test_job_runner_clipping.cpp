@@ -184,3 +184,34 @@ TEST_CASE("a box cut out of Benchy: areas per layer from an independent clip, no
   CHECK(count_inside(whole, nullptr) > 1000);
   CHECK(whole.stack.layers.size() == r.stack.layers.size());
 }
+
+TEST_CASE("clipping follows a tilted slicing direction: the volume removed is the box's",
+          "[io][run][clipping]") {
+  // A 10 mm box inside the 20 mm cube, sliced along (1, 0, 1) at 0.25 mm: Σ area × height is
+  // the box's 1000 mm³ up to the layers' discretisation, and every layer lost material only
+  // where its plane crosses the box.
+  const fs::path dir = test::scratch_dir("clip-tilted");
+  io::write_binary_stl(dir / "pocket.stl", test::make_box({5, 5, 5}, {15, 15, 15}), "pocket");
+  const std::string cube =
+      test::source_path("examples/graded-power/box_20mm_cube.obj").string();
+  std::ofstream(dir / "job.json")
+      << R"({"version": 1, "name": "tilted", "parts": [{"name": "cube", "role": "build", "mesh": )"
+      << nlohmann::json(cube).dump()
+      << R"(}, {"name": "pocket", "role": "clipping", "mesh": "pocket.stl"}],
+      "process": {"layer_height_mm": 0.25, "bead_width_mm": 0.5, "slicing_direction": [1, 0, 1]}})";
+  const io::JobResult r = io::compute_job(io::load_job(dir / "job.json"));
+  const ClippingReport& c = r.clipping;
+  REQUIRE(c.parts.size() == 1);
+  CHECK(c.parts[0].volume_removed_mm3 == Approx(1000.0).epsilon(0.01));
+  CHECK(c.volume_removed_mm3 == Approx(c.parts[0].volume_removed_mm3));
+  CHECK(c.layers_emptied == 0);
+  // The pocket spans 10·√2 mm along the direction: about 56 of the 0.25 mm layers.
+  CHECK(c.parts[0].layers_touched >= 55);
+  CHECK(c.parts[0].layers_touched <= 58);
+  // The layers it touches hold holes now (the pocket is inside the cube).
+  std::size_t holed = 0;
+  for (std::size_t i = 0; i < r.stack.layers.size(); ++i)
+    if (c.layers[i].area_removed_mm2 > 0.0)
+      for (const ExPolygon& e : r.stack.layers[i].polygons) holed += e.holes.size();
+  CHECK(holed >= c.parts[0].layers_touched);
+}
