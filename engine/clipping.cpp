@@ -1,6 +1,7 @@
 #include "engine/clipping.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.hpp"
 #include "core/format.hpp"
@@ -18,6 +19,23 @@ struct LayerOutcome {
   double removed = 0.0;
 };
 
+struct Box2 {
+  Vec2 min{INFINITY, INFINITY}, max{-INFINITY, -INFINITY};
+  bool overlaps(const Box2& o) const {
+    return !(max.x < o.min.x || o.max.x < min.x || max.y < o.min.y || o.max.y < min.y);
+  }
+};
+
+Box2 contour_box(const ExPolygons& polys) {
+  Box2 b;
+  for (const ExPolygon& p : polys)
+    for (const Vec2& v : p.contour) {
+      b.min = {std::min(b.min.x, v.x), std::min(b.min.y, v.y)};
+      b.max = {std::max(b.max.x, v.x), std::max(b.max.y, v.y)};
+    }
+  return b;
+}
+
 LayerOutcome clip_one_layer(const Layer& layer, std::span<const ClippingPart> parts, std::size_t i,
                             const ClippingOptions& options) {
   LayerOutcome out;
@@ -25,11 +43,13 @@ LayerOutcome clip_one_layer(const Layer& layer, std::span<const ClippingPart> pa
   out.part_section.assign(parts.size(), 0.0);
   ExPolygons cutters;
   std::size_t overlapping = 0;
+  const Box2 layer_box = contour_box(layer.polygons);
   for (std::size_t k = 0; k < parts.size(); ++k) {
     const ExPolygons& section = parts[k].layers[i];
     if (section.empty()) continue;
     out.part_section[k] = area(section);
-    if (layer.polygons.empty()) continue;
+    // Disjoint boxes: nothing to remove, and no Clipper call on the whole layer.
+    if (layer.polygons.empty() || !contour_box(section).overlaps(layer_box)) continue;
     const double removed = area(intersection_ex(layer.polygons, section));
     if (!(removed > 0.0)) continue;
     out.part_removed[k] = removed;
