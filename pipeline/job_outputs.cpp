@@ -71,6 +71,7 @@ void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& 
   RunReportInput ri{job,         stack,        result.planned,   graded,
                     result.plan, result.grade, summary.warnings, result.graded_channels};
   if (result.fields) ri.fields = &result.fields->report();
+  if (!result.clipping.parts.empty()) ri.clipping = &result.clipping;
   renders.push_back({"report.json", 0, [&, ri] { return run_report_json(ri); }});
 
   if (options.previews) {

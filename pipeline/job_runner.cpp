@@ -234,6 +234,7 @@ void check_job(const Job& job, std::vector<std::string>* warnings) {
   if (plan.empty())
     throw InputError(job.source.string(), part_field(build_index, "mesh"),
                      "the build part gives no layers (flat or empty mesh?)");
+  check_clipping_parts(parts, build, warnings);
   // The planner's settings, as a run maps them (a pattern the planner lacks fails here).
   io::region_settings_for(job);
   // Fields: compiled, files read and the voxel budget checked, without building a grid.
@@ -263,6 +264,7 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
 
   t0 = Clock::now();
   result.stack = slice_build(job, build, &summary.warnings, progress);
+  result.clipping = clip_build(job, parts, build.name, result.stack, &summary.warnings);
   summary.timings.slice_s = seconds_since(t0);
 
   t0 = Clock::now();

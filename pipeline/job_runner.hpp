@@ -63,7 +63,8 @@ struct RunSummary {
 struct JobResult {
   std::vector<PlacedPart> parts;  ///< job order
   std::size_t build_index = 0;
-  LayerStack stack;               ///< the build part's layers
+  LayerStack stack;               ///< the build part's layers, clipping parts removed
+  ClippingReport clipping;        ///< what the clipping parts removed (no parts: empty)
   Toolpaths planned;              ///< ungraded (nominal values)
   Toolpaths graded;
   PlanReport plan;

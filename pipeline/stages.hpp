@@ -1,7 +1,7 @@
 #pragma once
 /// \file stages.hpp
 /// The stages of a job, each a function of its inputs (plus a progress hook): place, slice,
-/// plan, sections, fields, grade; outputs are in job_runner.hpp. compute_job chains them;
+/// clip, plan, sections, fields, grade; outputs are in job_runner.hpp. compute_job chains them;
 /// `vgrade run`, `slice`, `fields slice`, `batch` and the tests call the same functions.
 
 #include <map>
@@ -12,6 +12,7 @@
 #include "core/mesh.hpp"
 #include "core/progress.hpp"
 #include "core/transform.hpp"
+#include "engine/clipping.hpp"
 #include "engine/grading.hpp"
 #include "engine/layer_stack.hpp"
 #include "engine/path_planner.hpp"
@@ -47,6 +48,18 @@ SliceOptions slice_options(const io::Job& job);
 /// Slice: the build part's layers. Throws InputError when it gives none.
 LayerStack slice_build(const io::Job& job, const PlacedPart& build,
                        std::vector<std::string>* warnings, const ProgressFn& progress = {});
+
+/// Clip: removes the clipping parts' volume from the build's layers (cut at the same planes)
+/// before planning; warns when one removes nothing or fields read the uncut part's distance.
+/// Throws InputError when nothing of the build part is left.
+ClippingReport clip_build(const io::Job& job, const std::vector<PlacedPart>& parts,
+                          const std::string& build_name, LayerStack& stack,
+                          std::vector<std::string>* warnings);
+
+/// The cheap form of clip_build's check for validate: a warning for each clipping part whose
+/// bounding box misses the build part's.
+void check_clipping_parts(const std::vector<PlacedPart>& parts, const PlacedPart& build,
+                          std::vector<std::string>* warnings);
 
 /// The job's channels: every job channel, and `esp` for ded-esp even when nothing grades it.
 ChannelSchema channel_schema(const io::Job& job);
