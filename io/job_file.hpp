@@ -120,6 +120,9 @@ struct ProcessSettings {
   double lead_mm = 0.0;             ///< set-point changes issued this early, ≥ 0
   double latency_s = 0.0;           ///< controller latency: changes also lead latency × speed
   double setpoint_ramp_mm = 0.0;    ///< steps become staircase ramps over this length, ≥ 0
+  /// Largest gap closed where a broken mesh leaves open section chains, mm. Not a job key yet:
+  /// `vgrade slice --close-gap` sets it; job files keep the slicer's default.
+  double close_gap_mm = 2.0;
 };
 
 /// Where and how G-code is written.

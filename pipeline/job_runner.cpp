@@ -77,6 +77,7 @@ SliceOptions slice_options(const Job& job) {
   slice.layers.layer_height_mm = job.process.layer_height_mm;
   slice.layers.first_layer_height_mm = job.process.first_layer_height_mm;
   slice.direction = job.process.slicing_direction;
+  slice.close_gap_mm = job.process.close_gap_mm;
   return slice;
 }
 

@@ -16,6 +16,7 @@
 #include "io/layers_json.hpp"
 #include "io/mesh_reader.hpp"
 #include "io/settings_table.hpp"
+#include "pipeline/stages.hpp"
 #include "render/svg_writer.hpp"
 #include "tools/commands.hpp"
 #include "tools/slice_settings.hpp"
@@ -23,6 +24,9 @@
 namespace vgrade::cli {
 
 namespace {
+
+/// The source the command's job names in its errors (mapped back to flags).
+constexpr const char* kSliceSource = "vgrade slice";
 
 /// Everything the slice command reads from the command line. Later stages (toolpaths, G-code)
 /// add their fields here and their options in add_slice_options.
@@ -73,15 +77,6 @@ SliceOptions to_slice_options(const SliceCommandOptions& options) {
   slice.close_gap_mm = options.close_gap_mm;
   validate(slice);
   return slice;
-}
-
-/// The mesh → LayerStack step of the command (reads the file, slices it).
-LayerStack slice_mesh_file(const SliceCommandOptions& options, const ProgressFn& progress) {
-  const SliceOptions slice = to_slice_options(options);
-  io::MeshReadReport read_report;
-  const TriangleMesh mesh = io::read_mesh(options.mesh_path, &read_report);
-  for (const std::string& w : read_report.warnings) warn(options.mesh_path + ": " + w);
-  return slice_mesh(mesh, slice, progress);
 }
 
 void print_summary(const SliceCommandOptions& options, const LayerStack& stack) {
@@ -151,40 +146,82 @@ ChannelSchema dialect_channels(const SliceSettings& settings) {
   return channels;
 }
 
-void write_machine_code(const SliceCommandOptions& options, const SliceSettings& settings,
-                        const LayerStack& stack) {
-  PlanReport plan_report;
-  const io::GcodeOptions& gcode = settings.job.output.gcode;
-  const RegionSettings region =
-      io::region_settings_for(settings.job.process, gcode, "slice options");
-  const Toolpaths toolpaths =
-      plan_toolpaths(stack, region, dialect_channels(settings), {}, &plan_report);
-  io::write_gcode_file(toolpaths, gcode, options.gcode_path);
-  std::cout << "g-code:             " << options.gcode_path << " ("
-            << io::to_string(gcode.dialect) << ")\n"
-            << "toolpath segments:  " << toolpaths.segment_count() << "\n"
-            << "deposition length:  " << format_fixed(toolpaths.deposition_length_mm(), 1)
-            << " mm\n";
+/// The command as a job: one build part (the mesh), the heights, direction and gap of the
+/// flags, the process and output settings and the dialect's channels. It runs through the
+/// same stages as `vgrade run`.
+io::Job slice_job(const SliceCommandOptions& options, const SliceSettings& settings) {
+  io::Job job;
+  job.name = "slice";
+  job.source = kSliceSource;
+  io::Part part;
+  part.name = "mesh";
+  part.mesh = options.mesh_path;
+  job.parts.push_back(std::move(part));
+  job.process = settings.job.process;
+  job.output = settings.job.output;
+  const SliceOptions slice = to_slice_options(options);
+  job.process.layer_height_mm = slice.layers.layer_height_mm;
+  job.process.first_layer_height_mm = slice.layers.first_layer_height_mm;
+  job.process.slicing_direction = normalized(slice.direction);
+  job.process.close_gap_mm = slice.close_gap_mm;
+  const ChannelSchema channels = dialect_channels(settings);
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    fields::ChannelSpec spec;
+    spec.name = channels.names[c];
+    spec.nominal = channels.nominal[c];
+    job.channels.push_back(std::move(spec));
+  }
+  return job;
+}
+
+/// A pipeline error about the command's own job, as the user typed it: the flag, or the mesh.
+[[noreturn]] void rethrow_as_flags(const InputError& e) {
+  if (e.source() != kSliceSource) throw e;
+  static const std::pair<const char*, const char*> kFlags[] = {
+      {"process.layer_height_mm", "--layer-height"},
+      {"process.first_layer_height_mm", "--first-layer-height"},
+      {"process.slicing_direction", "--direction"}};
+  for (const auto& [key, flag] : kFlags)
+    if (e.field() == key) throw InputError("", flag, e.message());
+  throw InputError("", "", e.message());  // the mesh: the message names its file
 }
 
 void run_slice(const SliceCommandOptions& options) {
   if (options.threads < 0) throw InputError("", "--threads", "must be 0 (all cores) or more");
   ThreadLimit limit(options.threads);
   // Settings are checked before the (slow) slicing so bad options fail at once.
-  std::optional<SliceSettings> settings;
-  if (!options.gcode_path.empty()) {
-    settings = to_slice_settings(options);
-    io::region_settings_for(settings->job.process, settings->job.output.gcode, "slice options");
+  const SliceSettings settings =
+      options.gcode_path.empty() ? SliceSettings{} : to_slice_settings(options);
+  const io::Job job = slice_job(options, settings);
+  if (!options.gcode_path.empty()) io::region_settings_for(job);
+  try {
+    std::vector<std::string> warnings;
+    const std::vector<pipeline::PlacedPart> parts = pipeline::load_and_place_parts(job, &warnings);
+    for (const std::string& w : warnings) warn(w);
+    const LayerStack stack = slice_mesh(parts[0].mesh, pipeline::slice_options(job),
+                                        terminal_progress(options.progress));
+    if (!options.layers_json_path.empty()) {
+      io::LayersJsonOptions json;
+      json.include_polygons = options.layers_json_polygons;
+      io::write_layers_json(options.layers_json_path, stack, json);
+    }
+    if (!options.svg_dir.empty()) render::write_layer_svgs(options.svg_dir, stack);
+    print_summary(options, stack);
+    if (options.gcode_path.empty()) return;
+    if (stack.layers.empty())
+      throw InputError("", "", options.mesh_path + ": the mesh gives no layers (flat or empty?)");
+    PlanReport plan_report;
+    const Toolpaths toolpaths =
+        pipeline::plan_build(job, parts, stack, pipeline::channel_schema(job), &plan_report);
+    io::write_gcode_file(toolpaths, job.output.gcode, options.gcode_path);
+    std::cout << "g-code:             " << options.gcode_path << " ("
+              << io::to_string(job.output.gcode.dialect) << ")\n"
+              << "toolpath segments:  " << toolpaths.segment_count() << "\n"
+              << "deposition length:  " << format_fixed(toolpaths.deposition_length_mm(), 1)
+              << " mm\n";
+  } catch (const InputError& e) {
+    rethrow_as_flags(e);
   }
-  const LayerStack stack = slice_mesh_file(options, terminal_progress(options.progress));
-  if (!options.layers_json_path.empty()) {
-    io::LayersJsonOptions json;
-    json.include_polygons = options.layers_json_polygons;
-    io::write_layers_json(options.layers_json_path, stack, json);
-  }
-  if (!options.svg_dir.empty()) render::write_layer_svgs(options.svg_dir, stack);
-  print_summary(options, stack);
-  if (settings) write_machine_code(options, *settings, stack);
 }
 
 void add_slice_options(CLI::App* cmd, SliceCommandOptions& o) {
