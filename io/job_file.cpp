@@ -696,6 +696,25 @@ std::string json_error_text(const std::exception& e) {
   return bracket == std::string::npos ? what : what.substr(bracket + 2);
 }
 
+/// Every channel a required G-code word writes is declared (ded-esp's `esp` defaults to 1.0,
+/// so only laser-power's `power_w` and the job's own channel_words can be missing).
+void check_dialect_channels(const Context& ctx, const Job& job) {
+  const GcodeOptions& g = job.output.gcode;
+  const bool own = !g.channel_words.empty();
+  const std::vector<ChannelWord> words = own ? g.channel_words : dialect_rules(g.dialect).words;
+  for (std::size_t i = 0; i < words.size(); ++i) {
+    const ChannelWord& w = words[i];
+    const bool declared = std::any_of(job.channels.begin(), job.channels.end(),
+                                      [&](const fields::ChannelSpec& c) { return c.name == w.channel; });
+    if (declared || !w.required || (g.dialect == GcodeDialect::DedEsp && w.channel == "esp"))
+      continue;
+    ctx.fail(own ? "output.channel_words[" + std::to_string(i) + "]" : "output.dialect",
+             std::string(to_string(g.dialect)) + " writes " + w.word + " from channel '" +
+                 w.channel + "', which the job does not declare: add channels." + w.channel +
+                 " with its nominal value" + (own ? " (or set required to false)" : ""));
+  }
+}
+
 Job parse_job(std::string_view text, const std::string& source, const std::filesystem::path& folder,
               const JobParseOptions& options) {
   if (text.size() > options.max_bytes)
@@ -750,6 +769,7 @@ Job parse_job(std::string_view text, const std::string& source, const std::files
   PartNames names;
   for (const Part& p : job.parts) names.names.push_back(p.name);
   if (r.has("channels")) job.channels = parse_channels(ctx, r.get("channels"), names);
+  check_dialect_channels(ctx, job);
   return job;
 }
 

@@ -1,0 +1,86 @@
+// `vgrade validate` and `vgrade run` accept exactly the same jobs: every job file among the
+// examples, the bad-input corpus and the JSON job blocks of the docs and the README is checked
+// by both, and both must say yes (exit 0) or both no (exit 2).
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "core/atomic_file.hpp"
+#include "test_support.hpp"
+
+using namespace vgrade;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// The first file named `name` below the examples folder or among the shared models.
+fs::path find_mesh(const std::string& name) {
+  for (const auto& e : fs::recursive_directory_iterator(test::source_path("examples")))
+    if (e.path().filename() == name) return e.path();
+  const fs::path shared = test::model_path(name);
+  return fs::exists(shared) ? shared : fs::path();
+}
+
+/// The ```json blocks of a Markdown file that are whole job files (an object with "parts"),
+/// written into `dir` with the meshes they name copied next to them.
+std::vector<fs::path> doc_jobs(const fs::path& markdown, const fs::path& dir) {
+  const std::string text = vgrade::read_file(markdown);
+  const std::regex block("```json\\n([\\s\\S]*?)```");
+  std::vector<fs::path> jobs;
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), block);
+       it != std::sregex_iterator(); ++it) {
+    const auto j = nlohmann::json::parse((*it)[1].str(), nullptr, false);
+    if (j.is_discarded() || !j.is_object() || !j.contains("parts")) continue;
+    const fs::path folder = dir / (markdown.stem().string() + "-" + std::to_string(jobs.size()));
+    fs::create_directories(folder);
+    for (const auto& part : j["parts"]) {
+      if (!part.contains("mesh") || !part["mesh"].is_string()) continue;
+      const fs::path mesh = find_mesh(fs::path(part["mesh"].get<std::string>()).filename());
+      INFO(markdown.string() + " names mesh " + part["mesh"].get<std::string>());
+      REQUIRE_FALSE(mesh.empty());
+      fs::copy_file(mesh, folder / mesh.filename(), fs::copy_options::overwrite_existing);
+    }
+    std::ofstream(folder / "job.json") << (*it)[1].str();
+    jobs.push_back(folder / "job.json");
+  }
+  return jobs;
+}
+
+}  // namespace
+
+TEST_CASE("validate and run accept exactly the same jobs", "[tools][cli][validate]") {
+  const fs::path dir = test::scratch_dir("validate-run-parity");
+  std::vector<fs::path> jobs;
+  for (const auto& e : fs::directory_iterator(test::source_path("examples")))
+    if (fs::exists(e.path() / "job.json")) jobs.push_back(e.path() / "job.json");
+  for (const auto& e : fs::directory_iterator(test::source_path("tests/bad_inputs/jobs")))
+    if (e.path().extension() == ".json") jobs.push_back(e.path());
+  std::size_t from_docs = 0;
+  for (const char* doc : {"README.md", "docs/job-format.md", "docs/batch.md"})
+    for (const fs::path& p : doc_jobs(test::source_path(doc), dir / "docs")) {
+      jobs.push_back(p);
+      ++from_docs;
+    }
+  CHECK(from_docs >= 1);
+  std::sort(jobs.begin(), jobs.end());
+  std::size_t accepted = 0, refused = 0;
+  for (const fs::path& job : jobs) {
+    const auto v = test::run_vgrade("validate " + test::quoted(job));
+    const auto r = test::run_vgrade("run " + test::quoted(job) + " -o " +
+                                    test::quoted(dir / "out" / job.parent_path().filename() /
+                                                 job.stem()) +
+                                    " --no-previews -q");
+    INFO(job.string() << "\nvalidate: " << v.output << "\nrun: " << r.output);
+    CHECK((v.exit_code == 0 || v.exit_code == 2));
+    CHECK(r.exit_code == v.exit_code);
+    (v.exit_code == 0 ? accepted : refused) += 1;
+  }
+  CHECK(accepted >= 5);  // the four examples and good_cube at least
+  CHECK(refused >= 15);
+  fs::remove_all(dir);
+}
