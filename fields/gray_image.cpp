@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 #include "core/error.hpp"
@@ -31,6 +32,17 @@ GrayImage read_gray_png(const std::filesystem::path& file, const std::string& fi
   if (!png_image_begin_read_from_file(&image, file.c_str()))
     throw InputError(file.string(), field_path,
                      std::string("cannot read PNG: ") + image.message);
+  // The header's size is checked before a pixel is decoded: a 4 MB file can declare
+  // 65535 × 65535 pixels (4 GiB of gray plus libpng's row buffers).
+  const std::uint64_t pixels = static_cast<std::uint64_t>(image.width) * image.height;
+  if (pixels > kMaxImagePixels) {
+    png_image_free(&image);
+    throw InputError(file.string(), field_path,
+                     "image is " + std::to_string(image.width) + " x " +
+                         std::to_string(image.height) + " pixels, over the limit of " +
+                         std::to_string(kMaxImagePixels) +
+                         " pixels; scale it down (its millimetre size is set by the field)");
+  }
   image.format = PNG_FORMAT_GRAY;
   std::vector<png_byte> buffer(PNG_IMAGE_SIZE(image));
   if (image.width == 0 || image.height == 0 ||

@@ -20,8 +20,12 @@ struct GrayImage {
   double bilinear(double px, double py) const;
 };
 
+/// The largest image read (pixels); larger ones are refused before decoding.
+inline constexpr std::uint64_t kMaxImagePixels = 64ull << 20;
+
 /// Reads any PNG (gray, RGB, palette, with or without alpha; alpha is ignored, colour is
-/// converted to luminance) as 8-bit gray. Throws InputError(file, field_path, ...) on failure.
+/// converted to luminance) as 8-bit gray. Throws InputError(file, field_path, ...) on failure and
+/// for an image over kMaxImagePixels.
 GrayImage read_gray_png(const std::filesystem::path& file, const std::string& field_path);
 
 }  // namespace vgrade::fields

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "core/error.hpp"
+#include "io/json_limits.hpp"
 #include "core/atomic_file.hpp"
 
 namespace vgrade::io {
@@ -236,15 +237,9 @@ Sweep load_sweep(const std::filesystem::path& path, const SweepParseOptions& opt
 
 Sweep parse_sweep(std::string_view text, const std::string& source,
                   const std::filesystem::path& folder, const SweepParseOptions& options) {
-  Json root;
-  try {
-    root = Json::parse(text);
-  } catch (const Json::parse_error& e) {
-    throw InputError(source, "", std::string("JSON syntax error: ") + e.what());
-  } catch (const Json::exception& e) {
-    // E.g. out_of_range.406 "number overflow parsing '1e999'": found by fuzz_sweep.
-    throw InputError(source, "", "JSON error: " + json_error_text(e));
-  }
+  // Depth and duplicate keys are refused while parsing (a value nested 100 000 deep once
+  // overflowed the stack in dump(); number overflow like '1e999' was found by fuzz_sweep).
+  const Json root = parse_json_limited<Json>(text, source, options.max_depth);
   if (!root.is_object())
     throw InputError(source, "", "expected a JSON object at the top, got " + type_name(root));
   check_keys(root, {"version", "description", "base_job", "mode", "axes", "variants", "previews"},

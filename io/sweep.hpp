@@ -58,6 +58,7 @@ struct Sweep {
 struct SweepParseOptions {
   std::size_t max_variants = 100000;
   std::size_t max_bytes = 16u << 20;
+  int max_depth = 32;  ///< deepest [ / { nesting accepted (as for job files)
 };
 
 /// Reads a sweep file; the base job path resolves against its folder.

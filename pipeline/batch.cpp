@@ -11,6 +11,7 @@
 #include <set>
 
 #include "core/error.hpp"
+#include "io/json_limits.hpp"
 #include "core/parallel.hpp"
 #include "core/atomic_file.hpp"
 
@@ -322,7 +323,8 @@ MergeResult merge_shard_manifests(const fs::path& output_dir) {
   for (const fs::path& f : mr.shard_files) {
     Json j;
     try {
-      j = Json::parse(read_file(f));
+      // A manifest holds a sweep's values (32 levels at most) a few levels deep.
+      j = parse_json_limited<Json>(read_file(f), f.string(), 48);
       const std::size_t c = j.at("shard").at("count").get<std::size_t>();
       const std::size_t total = j.at("variants_total").get<std::size_t>();
       if (first.is_null()) {

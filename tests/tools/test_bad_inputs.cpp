@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -121,6 +123,19 @@ fs::path write_huge_job(const fs::path& dir) {
   return path;
 }
 
+/// A sweep whose one value is an array nested 100 000 deep (200 KB): nlohmann parses it, but
+/// its dump() recursed once per level and overflowed the stack (exit 139).
+fs::path write_deep_sweep(const fs::path& dir) {
+  const fs::path path = dir / "deep_sweep.json";
+  std::ofstream out(path, std::ios::binary);
+  out << "{\"version\": 1, \"base_job\": "
+      << nlohmann::json(vgrade::test::source_path("examples/graded-power/job.json").string())
+      << ", \"mode\": \"product\", \"axes\": [{\"path\": \"process.lead_mm\", \"values\": [";
+  const int depth = 100000;
+  out << std::string(depth, '[') << std::string(depth, ']') << "]}]}\n";
+  return path;
+}
+
 }  // namespace
 
 TEST_CASE("tests/bad_inputs/README.md lists every input", "[tools][bad_inputs]") {
@@ -153,6 +168,7 @@ TEST_CASE("every bad input gives the documented exit code, message and no output
     const fs::path scratch = vgrade::test::scratch_dir("bad-input");
     fs::path input = dir / row.input;
     if (row.input == "generated:huge_job.json") input = write_huge_job(scratch);
+    if (row.input == "generated:deep_sweep.json") input = write_deep_sweep(scratch);
     const fs::path out = scratch / "out";
     std::string args;
     std::string names = input.filename().string();  // what the message must name
