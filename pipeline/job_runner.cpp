@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <optional>
 
 #include "core/error.hpp"
@@ -299,6 +300,20 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
 }
 
 RunSummary run_job(const Job& job, const RunOptions& options) {
+  // An output folder that cannot be one fails now, not after the whole job was computed.
+  if (options.write_outputs) {
+    std::error_code ec;
+    for (std::filesystem::path p = options.output_dir; !p.empty(); p = p.parent_path()) {
+      if (std::filesystem::exists(p, ec)) {
+        if (!std::filesystem::is_directory(p, ec))
+          throw InputError(options.output_dir.string(), "",
+                           "cannot create the output folder: " + p.string() +
+                               " is a file, not a folder");
+        break;
+      }
+      if (p == p.parent_path()) break;
+    }
+  }
   std::optional<JobCache> cache;
   if (!options.grid_cache_dir.empty()) cache.emplace(1, options.grid_cache_dir);
   JobResult result = compute_job(job, options.progress, cache ? &*cache : nullptr);

@@ -1,6 +1,8 @@
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.hpp"
+#include "core/format.hpp"
 #include "engine/part_placement.hpp"
 #include "io/mesh_info.hpp"
 #include "io/mesh_reader.hpp"
@@ -28,6 +30,43 @@ LoadedMesh read_and_check_mesh(const std::filesystem::path& path) {
   for (const std::string& w : io::describe_problems(io::analyze_mesh(m.mesh)))
     m.warnings.push_back(w);
   return m;
+}
+
+/// A build part whose size cannot be printed is refused, with the scale that would fix it when
+/// the mesh looks like it is in the wrong unit (metres or inches for small, microns for huge).
+void check_build_size(const Job& job, std::size_t index, const TriangleMesh& mesh) {
+  const BBox3 box = mesh.bbox();
+  const Vec3 size = box.max - box.min;
+  const double extent = std::max({size.x, size.y, size.z});
+  const double height = std::fabs(dot(size, normalized(job.process.slicing_direction)));
+  const std::string where = part_field(index, "mesh");
+  const auto fail = [&](const std::string& message) {
+    throw InputError(job.source.string(), where,
+                     "build part '" + job.parts[index].name + "' (" + job.parts[index].mesh.string() +
+                         ") is " + format_g(size.x, 4) + " x " + format_g(size.y, 4) + " x " +
+                         format_g(size.z, 4) + " mm as placed: " + message);
+  };
+  if (!(extent > 0.0) || std::fabs(io::analyze_mesh(mesh).volume_mm3) < 1e-9)
+    fail("it has no volume (flat, every face degenerate, or scaled to nothing), so it gives no "
+         "layers");
+  // No machine builds parts tens of metres across: a mesh in microns (or 0.001 mm) is 1000x.
+  constexpr double kLargestBuildMm = 20000.0;
+  if (extent > kLargestBuildMm)
+    fail(extent * 0.001 <= kLargestBuildMm
+             ? "larger than any machine; if the mesh is in microns, \"transform\": {\"scale\": "
+               "0.001} makes it " + format_g(extent * 0.001, 4) + " mm"
+             : "larger than any machine: check the mesh's units and scale");
+  const double bead = job.process.bead_width_mm;
+  if (extent < bead) {
+    const double inch = extent * 25.4, metre = extent * 1000.0;
+    fail("smaller than one bead (" + format_g(bead, 4) + " mm), so nothing can be printed; a mesh " +
+         "in metres needs \"transform\": {\"scale\": 1000} (" + format_g(metre, 4) +
+         " mm), one in inches 25.4 (" + format_g(inch, 4) + " mm)");
+  }
+  const double first = job.process.first_layer_height_mm.value_or(job.process.layer_height_mm);
+  if (height < 0.5 * first)
+    fail("thinner than half a layer along the slicing direction (" + format_g(height, 4) +
+         " mm against a first layer of " + format_g(first, 4) + " mm): it gives no layers");
 }
 
 /// The placement requests of a job's parts over their meshes (file coordinates).
@@ -119,6 +158,7 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
   const Part& build = job.build_part();
   const int b = job.find_part(build.name);
   const BBox3 build_box = parts[static_cast<std::size_t>(b)].mesh.bbox();
+  check_build_size(job, static_cast<std::size_t>(b), parts[static_cast<std::size_t>(b)].mesh);
   for (std::size_t i = 0; i < parts.size(); ++i) {
     if (parts[i].role != PartRole::Child && parts[i].role != PartRole::Settings) continue;
     if (!boxes_overlap(parts[i].mesh.bbox(), build_box))

@@ -3,6 +3,7 @@
 // exit code in the table, a message naming the file and the strings in the table, and no
 // output file left behind. Also the resource limits (layer count, voxel budget) fail fast.
 #include <catch2/catch.hpp>
+#include <sys/stat.h>
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -136,6 +137,13 @@ fs::path write_deep_sweep(const fs::path& dir) {
   return path;
 }
 
+/// A FIFO named like a job file: reading it blocked forever.
+fs::path make_fifo_job(const fs::path& dir) {
+  const fs::path path = dir / "fifo.json";
+  REQUIRE(::mkfifo(path.c_str(), 0600) == 0);
+  return path;
+}
+
 }  // namespace
 
 TEST_CASE("tests/bad_inputs/README.md lists every input", "[tools][bad_inputs]") {
@@ -169,6 +177,7 @@ TEST_CASE("every bad input gives the documented exit code, message and no output
     fs::path input = dir / row.input;
     if (row.input == "generated:huge_job.json") input = write_huge_job(scratch);
     if (row.input == "generated:deep_sweep.json") input = write_deep_sweep(scratch);
+    if (row.input == "generated:fifo.json") input = make_fifo_job(scratch);
     const fs::path out = scratch / "out";
     std::string args;
     std::string names = input.filename().string();  // what the message must name
@@ -262,7 +271,7 @@ TEST_CASE("run errors name the job file and its JSON field", "[tools][bad_inputs
     const char* field;
   };
   const Case cases[] = {{"layer_budget.json", "process.layer_height_mm"},
-                        {"huge_coords.json", "process.layer_height_mm"},
+                        {"huge_coords.json", "parts[0].mesh"},
                         {"voxel_budget.json", "fields.voxel_mm"},
                         {"bad_expression.json", "channels.esp.fields[0].expression"},
                         {"bad_mesh.json", "parts[0].mesh"}};
