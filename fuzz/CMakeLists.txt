@@ -17,8 +17,11 @@ function(vgrade_fuzzer name)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
 endfunction()
 
-# The mesh reader is compiled once for the four mesh targets.
-add_library(vgrade_fuzz_mesh_reader OBJECT ${PROJECT_SOURCE_DIR}/io/mesh_reader.cpp
+# The mesh reader (io/mesh_reader.cpp and its per-format mesh_reader_*.cpp) is compiled once
+# for the four mesh targets.
+file(GLOB VGRADE_FUZZ_MESH_READER_SOURCES CONFIGURE_DEPENDS
+     ${PROJECT_SOURCE_DIR}/io/mesh_reader*.cpp)
+add_library(vgrade_fuzz_mesh_reader OBJECT ${VGRADE_FUZZ_MESH_READER_SOURCES}
             ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp)
 target_link_libraries(vgrade_fuzz_mesh_reader PRIVATE vgrade::core OpenMeshCore)
 target_compile_features(vgrade_fuzz_mesh_reader PRIVATE cxx_std_20)
@@ -29,15 +32,17 @@ foreach(ext stl obj ply off)
                 LIBS OpenMeshCore DEFS VGRADE_FUZZ_MESH_EXT=".${ext}")
 endforeach()
 
+# The job reader is io/job_file.cpp and its phases, io/job_file_*.cpp.
+file(GLOB VGRADE_FUZZ_JOB_FILE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/job_file*.cpp)
 vgrade_fuzzer(fuzz_job
-              SOURCES fuzz_job.cpp ${PROJECT_SOURCE_DIR}/io/job_file.cpp
+              SOURCES fuzz_job.cpp ${VGRADE_FUZZ_JOB_FILE_SOURCES}
                       ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp
                       ${PROJECT_SOURCE_DIR}/io/gcode_dialect.cpp
               LIBS nlohmann_json::nlohmann_json)
 
 vgrade_fuzzer(fuzz_sweep
               SOURCES fuzz_sweep.cpp ${PROJECT_SOURCE_DIR}/io/sweep.cpp
-                      ${PROJECT_SOURCE_DIR}/io/job_file.cpp
+                      ${VGRADE_FUZZ_JOB_FILE_SOURCES}
                       ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp
                       ${PROJECT_SOURCE_DIR}/io/gcode_dialect.cpp
               LIBS nlohmann_json::nlohmann_json

@@ -1,0 +1,274 @@
+#include <OpenMesh/Core/IO/IOManager.hh>
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Core/IO/importer/BaseImporter.hh>
+#include <OpenMesh/Core/System/omstream.hh>
+#include <charconv>
+#include <mutex>
+#include <system_error>
+
+#include "core/error.hpp"
+#include "io/mesh_reader_impl.hpp"
+
+namespace vgrade::io::detail {
+
+namespace {
+
+// PLY (ASCII and binary, many property layouts) goes through OpenMesh's reader into a face soup:
+// no half-edge structure, so nothing is dropped for being non-manifold.
+
+class SoupImporter final : public OpenMesh::IO::BaseImporter {
+ public:
+  Soup soup;
+  std::size_t faces_seen = 0;
+  std::size_t bad_references = 0;  // faces naming a vertex that does not exist
+
+  using VH = OpenMesh::VertexHandle;
+  using HH = OpenMesh::HalfedgeHandle;
+  using FH = OpenMesh::FaceHandle;
+  using EH = OpenMesh::EdgeHandle;
+
+  VH add_vertex(const OpenMesh::Vec3f& p) override { return push({p[0], p[1], p[2]}); }
+  VH add_vertex(const OpenMesh::Vec3d& p) override { return push({p[0], p[1], p[2]}); }
+  VH add_vertex() override { return push({}); }
+  void set_point(VH v, const OpenMesh::Vec3f& p) override {
+    if (v.is_valid() && static_cast<std::size_t>(v.idx()) < soup.points.size())
+      soup.points[static_cast<std::size_t>(v.idx())] = {p[0], p[1], p[2]};
+  }
+
+  FH add_face(const VHandles& handles) override {
+    ++faces_seen;
+    corners_.clear();
+    for (const VH& v : handles) {
+      if (!v.is_valid() || static_cast<std::size_t>(v.idx()) >= soup.points.size()) {
+        ++bad_references;
+        return FH();
+      }
+      corners_.push_back(static_cast<std::uint32_t>(v.idx()));
+    }
+    soup.add_polygon(corners_);
+    return FH(static_cast<int>(faces_seen - 1));
+  }
+
+  // Half-edge level construction and attributes are not needed for a face soup.
+  HH add_edge(VH, VH) override { return HH(); }
+  FH add_face(HH) override { return FH(); }
+  void add_face_texcoords(FH, VH, const std::vector<OpenMesh::Vec2f>&) override {}
+  void add_face_texcoords(FH, VH, const std::vector<OpenMesh::Vec3f>&) override {}
+  void set_face_texindex(FH, int) override {}
+  void set_halfedge(VH, HH) override {}
+  void set_normal(VH, const OpenMesh::Vec3f&) override {}
+  void set_normal(VH, const OpenMesh::Vec3d&) override {}
+  void set_color(VH, const OpenMesh::Vec3uc&) override {}
+  void set_color(VH, const OpenMesh::Vec4uc&) override {}
+  void set_color(VH, const OpenMesh::Vec3f&) override {}
+  void set_color(VH, const OpenMesh::Vec4f&) override {}
+  void set_texcoord(VH, const OpenMesh::Vec2f&) override {}
+  void set_status(VH, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_next(HH, HH) override {}
+  void set_face(HH, FH) override {}
+  void request_face_texcoords2D() override {}
+  void set_texcoord(HH, const OpenMesh::Vec2f&) override {}
+  void set_texcoord(VH, const OpenMesh::Vec3f&) override {}
+  void set_texcoord(HH, const OpenMesh::Vec3f&) override {}
+  void set_status(HH, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_color(EH, const OpenMesh::Vec3uc&) override {}
+  void set_color(EH, const OpenMesh::Vec4uc&) override {}
+  void set_color(EH, const OpenMesh::Vec3f&) override {}
+  void set_color(EH, const OpenMesh::Vec4f&) override {}
+  void set_status(EH, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_normal(FH, const OpenMesh::Vec3f&) override {}
+  void set_normal(FH, const OpenMesh::Vec3d&) override {}
+  void set_color(FH, const OpenMesh::Vec3uc&) override {}
+  void set_color(FH, const OpenMesh::Vec4uc&) override {}
+  void set_color(FH, const OpenMesh::Vec3f&) override {}
+  void set_color(FH, const OpenMesh::Vec4f&) override {}
+  void set_status(FH, const OpenMesh::Attributes::StatusInfo&) override {}
+  void add_texture_information(int, std::string) override {}
+
+  void reserve(unsigned int n_vertices, unsigned int, unsigned int n_faces) override {
+    // The counts come from the file's header: trust them only as far as the file is long.
+    soup.points.reserve(std::min<std::size_t>(n_vertices, max_elements));
+    soup.triangles.reserve(std::min<std::size_t>(n_faces, max_elements));
+  }
+  std::size_t max_elements = 0;  ///< file size in bytes: no element takes less than a byte
+  std::size_t n_vertices() const override { return soup.points.size(); }
+  std::size_t n_faces() const override { return faces_seen; }
+  std::size_t n_edges() const override { return 0; }
+
+ private:
+  VH push(Vec3 p) {
+    soup.points.push_back(p);
+    return VH(static_cast<int>(soup.points.size() - 1));
+  }
+  std::vector<std::uint32_t> corners_;
+};
+
+// OpenMesh's reader registry and its log streams are process-wide; library code must not
+// print, so the streams are switched off once and reads are serialised.
+std::mutex& openmesh_mutex() {
+  static std::mutex mutex;
+  static std::once_flag silenced;
+  std::call_once(silenced, [] {
+    ::omerr().disable();
+    ::omlog().disable();
+    ::omout().disable();
+  });
+  return mutex;
+}
+
+// The element counts a PLY header announces, and whether the body is ASCII.
+struct PlyHeader {
+  long long vertices = -1;
+  long long faces = -1;
+  long long all_elements = 0;  // sum over every element's count
+  bool ascii = false;
+  std::size_t body_offset = 0;
+};
+
+bool is_ply_type(std::string_view t) {
+  for (const char* known : {"char", "uchar", "short", "ushort", "int", "uint", "float", "double",
+                            "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32",
+                            "float64"})
+    if (t == known) return true;
+  return false;
+}
+
+bool is_whole_number(std::string_view t, double* value = nullptr) {
+  double v = 0.0;
+  const auto res = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (value) *value = v;
+  return !t.empty() && res.ec == std::errc{} && res.ptr == t.data() + t.size();
+}
+
+PlyHeader parse_ply_header(const std::string& file, std::string_view data) {
+  PlyHeader header;
+  bool have_format = false;
+  // OpenMesh's header parser loops without end on some malformed headers (an unparsable
+  // version, stray words), so only headers of the documented grammar reach it.
+  auto bad_line = [&file](std::size_t line_number, const std::string& why) {
+    return InputError(file, "line " + std::to_string(line_number), "malformed PLY header: " + why);
+  };
+  std::size_t line_number = 0;
+  LineReader lines(data, false);
+  if (!lines.next() || lines.token() != "ply")
+    throw InputError(file, "line 1", "not a PLY file (no 'ply' magic)");
+  std::size_t offset = 0;
+  while (true) {
+    const std::size_t line_start = offset;
+    const std::size_t end = data.find('\n', line_start);
+    if (end == std::string_view::npos)
+      throw InputError(file, "", "truncated PLY header (no 'end_header')");
+    offset = end + 1;
+    // OpenMesh's header parser can spin on control bytes inside a header line; refuse them.
+    for (std::size_t i = line_start; i < end; ++i) {
+      const auto c = static_cast<unsigned char>(data[i]);
+      if (c < 0x20 && c != '\t' && c != '\r')
+        throw InputError(file, "", "PLY header holds a control byte (" + std::to_string(c) +
+                                       ") at offset " + std::to_string(i) + "; malformed header");
+    }
+    LineReader line(data.substr(line_start, end - line_start), false);
+    line.next();
+    ++line_number;
+    if (line_start == 0) continue;  // the "ply" magic, checked above
+    const std::string_view key = line.token();
+    if (key.empty() || key == "comment" || key == "obj_info") continue;
+    if (key == "format") {
+      const std::string_view kind = line.token();
+      if (have_format || (kind != "ascii" && kind != "binary_little_endian" &&
+                          kind != "binary_big_endian") ||
+          !is_whole_number(line.token()) || !line.token().empty())
+        throw bad_line(line_number, "expected one 'format ascii|binary_little_endian|"
+                                    "binary_big_endian <version>' line");
+      have_format = true;
+      header.ascii = kind == "ascii";
+    } else if (key == "property") {
+      const std::string_view type = line.token();
+      bool ok = false;
+      if (type == "list") {
+        ok = is_ply_type(line.token()) && is_ply_type(line.token()) && !line.token().empty();
+      } else {
+        ok = is_ply_type(type) && !line.token().empty();
+      }
+      if (!ok || !line.token().empty())
+        throw bad_line(line_number, "expected 'property <type> <name>' or "
+                                    "'property list <type> <type> <name>'");
+    } else if (key == "element") {
+      if (!have_format) throw bad_line(line_number, "'element' before 'format'");
+      const std::string_view name = line.token();
+      const std::string_view count = line.token();
+      if (!is_whole_number(count) || !line.token().empty())
+        throw bad_line(line_number, "expected 'element <name> <count>'");
+      long long n = -1;
+      std::from_chars(count.data(), count.data() + count.size(), n);
+      if (n < 0)
+        throw InputError(file, "", "PLY element '" + std::string(name) + "' has no valid count");
+      header.all_elements += n;
+      if (name == "vertex") header.vertices = n;
+      if (name == "face") header.faces = n;
+    } else if (key == "end_header") {
+      if (!have_format) throw bad_line(line_number, "no 'format' line");
+      header.body_offset = offset;
+      return header;
+    } else {
+      throw bad_line(line_number, "unknown keyword '" + std::string(key.substr(0, 32)) + "'");
+    }
+  }
+}
+
+}  // namespace
+
+Soup read_ply(const std::filesystem::path& path, std::string_view data) {
+  const std::string file = path.string();
+  const PlyHeader header = parse_ply_header(file, data);
+  if (header.vertices < 0 || header.faces < 0)
+    throw InputError(file, "", "PLY header lacks a vertex or face element");
+  if (header.ascii) {
+    // OpenMesh's ASCII parser stops quietly at "nan"/"inf" and reads past the end of a
+    // truncated body; find both first. An ASCII PLY has one element per line.
+    LineReader lines(data.substr(header.body_offset), false);
+    long long element_lines = 0;
+    while (lines.next()) {
+      if (!lines.blank()) ++element_lines;
+      for (std::string_view t = lines.token(); !t.empty(); t = lines.token()) {
+        if (t.find_first_of("nNiI") != std::string_view::npos) {
+          double value = 0.0;
+          std::from_chars(t.data() + (t.front() == '+'), t.data() + t.size(), value);
+          if (!std::isfinite(value)) {
+            throw InputError(file, "body line " + std::to_string(lines.line_number()),
+                             "non-finite coordinate (" + std::string(t) + ")");
+          }
+        }
+      }
+    }
+    if (element_lines < header.all_elements) {
+      throw InputError(file, "",
+                       "truncated PLY: header announces " + std::to_string(header.all_elements) +
+                           " elements, body has " + std::to_string(element_lines) + " lines");
+    }
+  }
+  SoupImporter importer;
+  importer.max_elements = data.size();
+  bool ok = false;
+  {
+    std::lock_guard lock(openmesh_mutex());
+    OpenMesh::IO::Options options;
+    ok = OpenMesh::IO::IOManager().read(file, importer, options);
+  }
+  if (!ok) throw InputError(file, "", "cannot parse as PLY (malformed file)");
+  if (importer.bad_references > 0) {
+    throw InputError(
+        file, "",
+        std::to_string(importer.bad_references) + " faces reference vertices that do not exist");
+  }
+  if (static_cast<long long>(importer.soup.points.size()) != header.vertices ||
+      static_cast<long long>(importer.faces_seen) != header.faces) {
+    throw InputError(file, "",
+                     "PLY header announces " + std::to_string(header.vertices) + " vertices and " +
+                         std::to_string(header.faces) + " faces, read " +
+                         std::to_string(importer.soup.points.size()) + " and " +
+                         std::to_string(importer.faces_seen) + " (truncated or malformed)");
+  }
+  return std::move(importer.soup);
+}
+
+}  // namespace vgrade::io::detail
