@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -94,5 +95,19 @@ class CachedTrilinear {
   bool has_leaf_ = false;
   double tile_value_ = 0.0;
 };
+
+/// openvdb::initialize(), once per process.
+void ensure_openvdb_initialized();
+
+/// An SdfGrid's state from a distance grid (voxel h mm, bands in mm). With `nearest` and the
+/// `mesh` it was built from (faces checked, see check_faces), exact distances too.
+std::shared_ptr<SdfGrid::Impl> make_impl(openvdb::FloatGrid::Ptr grid, const std::string& name,
+                                         double h, double exterior_mm, double interior_mm,
+                                         openvdb::Int32Grid::Ptr nearest = nullptr,
+                                         const TriangleMesh* mesh = nullptr);
+
+/// The `.vgrid` format written by write_sdf_file (2: the nearest-triangle grid travels with the
+/// distances).
+inline constexpr const char* kSdfFileFormat = "vgrade-sdf-2";
 
 }  // namespace vgrade::fields

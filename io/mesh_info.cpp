@@ -64,13 +64,8 @@ class UnionFind {
   std::vector<std::uint32_t> parent_;
 };
 
-}  // namespace
-
-MeshInfo analyze_mesh(const TriangleMesh& mesh) {
-  MeshInfo info;
-  info.triangles = mesh.faces.size();
-  info.vertices = mesh.vertices.size();
-  info.bbox = mesh.bbox();
+// Every face's corners index an existing vertex (a bug otherwise: readers check this).
+void check_face_indices(const TriangleMesh& mesh) {
   const std::size_t n_vertices = mesh.vertices.size();
   if (mesh.faces.size() >= (std::size_t{1} << 31))
     throw InternalError("analyze_mesh: more than 2^31 faces");
@@ -82,17 +77,16 @@ MeshInfo analyze_mesh(const TriangleMesh& mesh) {
       }
     }
   }
-  if (mesh.faces.empty()) return info;
+}
 
+// Volume, area and degenerate faces into `info`; marks faces with a repeated corner in
+// `collapsed` and counts each vertex's edge uses into bucket_start[v + 1].
+void measure_faces(const TriangleMesh& mesh, MeshInfo& info, std::vector<char>& collapsed,
+                   std::vector<std::uint32_t>& bucket_start) {
   // Volume about the box centre: same value for a closed mesh, less cancellation far from 0.
   const Vec3 centre = (info.bbox.min + info.bbox.max) * 0.5;
   double volume6 = 0.0;
   double area2 = 0.0;
-  std::vector<char> collapsed(mesh.faces.size(), 0);
-  // Edge uses bucketed by their smaller vertex (counting sort): linear time, and each bucket is
-  // only a vertex's valence long.
-  std::vector<std::uint32_t> bucket_start(n_vertices + 1, 0);
-
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& face = mesh.faces[f];
     const Vec3 a = mesh.vertices[face[0]] - centre;
@@ -114,7 +108,13 @@ MeshInfo analyze_mesh(const TriangleMesh& mesh) {
   info.volume_mm3 = volume6 / 6.0;
   info.area_mm2 = area2 * 0.5;
   info.inverted = info.volume_mm3 < 0.0;
+}
 
+// Turns the counts into bucket starts and files every edge use of a non-collapsed face under
+// its smaller vertex.
+std::vector<EdgeUse> bucket_edge_uses(const TriangleMesh& mesh, const std::vector<char>& collapsed,
+                                      std::vector<std::uint32_t>& bucket_start) {
+  const std::size_t n_vertices = mesh.vertices.size();
   for (std::size_t v = 0; v < n_vertices; ++v) bucket_start[v + 1] += bucket_start[v];
   std::vector<EdgeUse> uses(bucket_start[n_vertices]);
   std::vector<std::uint32_t> fill(bucket_start.begin(), bucket_start.end() - 1);
@@ -128,7 +128,15 @@ MeshInfo analyze_mesh(const TriangleMesh& mesh) {
       uses[fill[lo]++] = make_use(std::max(from, to), static_cast<std::uint32_t>(f), from < to);
     }
   }
+  return uses;
+}
 
+// Counts edges by how many faces use them and how, and the connected components (faces joined
+// by an edge), into `info`.
+void classify_edges(const TriangleMesh& mesh, const std::vector<char>& collapsed,
+                    const std::vector<std::uint32_t>& bucket_start, std::vector<EdgeUse>& uses,
+                    MeshInfo& info) {
+  const std::size_t n_vertices = mesh.vertices.size();
   UnionFind groups(mesh.faces.size());
   for (std::size_t v = 0; v < n_vertices; ++v) {
     EdgeUse* const begin = uses.data() + bucket_start[v];
@@ -154,6 +162,25 @@ MeshInfo analyze_mesh(const TriangleMesh& mesh) {
   }
   for (std::uint32_t f = 0; f < mesh.faces.size(); ++f)
     if (!collapsed[f] && groups.find(f) == f) ++info.components;
+}
+
+}  // namespace
+
+MeshInfo analyze_mesh(const TriangleMesh& mesh) {
+  MeshInfo info;
+  info.triangles = mesh.faces.size();
+  info.vertices = mesh.vertices.size();
+  info.bbox = mesh.bbox();
+  check_face_indices(mesh);
+  if (mesh.faces.empty()) return info;
+
+  std::vector<char> collapsed(mesh.faces.size(), 0);
+  // Edge uses bucketed by their smaller vertex (counting sort): linear time, and each bucket is
+  // only a vertex's valence long.
+  std::vector<std::uint32_t> bucket_start(mesh.vertices.size() + 1, 0);
+  measure_faces(mesh, info, collapsed, bucket_start);
+  std::vector<EdgeUse> uses = bucket_edge_uses(mesh, collapsed, bucket_start);
+  classify_edges(mesh, collapsed, bucket_start, uses, info);
 
   info.watertight = info.boundary_edges == 0 && info.non_manifold_edges == 0 && info.edges > 0;
   return info;

@@ -234,6 +234,136 @@ Sweep load_sweep(const std::filesystem::path& path, const SweepParseOptions& opt
   return parse_sweep(text, path.string(), path.parent_path(), options);
 }
 
+namespace {
+
+// Each override with where it came from, to check its path against the base job.
+using Probes = std::vector<std::pair<SweepOverride, std::string>>;
+
+// Mode "product": the axes, and every combination of their values as a variant.
+void read_product_axes(const Json& root, const std::string& source,
+                       const SweepParseOptions& options, Sweep& sweep, Probes& probes) {
+  if (root.contains("variants"))
+    throw InputError(source, "variants", "only for mode \"list\" (this sweep is \"product\")");
+  const Json& axes = require(root, "axes", source, "");
+  if (!axes.is_array() || axes.empty())
+    throw InputError(source, "axes", "expected a non-empty array of axes");
+  std::set<std::string> paths;
+  double total = 1;
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    const std::string ap = "axes[" + std::to_string(a) + "]";
+    const Json& axis = axes[a];
+    if (!axis.is_object())
+      throw InputError(source, ap,
+                       "expected an object {path, values | range}, got " + type_name(axis));
+    check_keys(axis, {"path", "values", "range"}, source, ap);
+    const Json& path = require(axis, "path", source, ap);
+    if (!path.is_string()) throw InputError(source, ap + ".path", "expected a string");
+    SweepAxis out;
+    out.path = path.get<std::string>();
+    split_path(out.path, source, ap + ".path");
+    if (!paths.insert(out.path).second)
+      throw InputError(source, ap + ".path", "path \"" + out.path + "\" appears twice");
+    const bool has_values = axis.contains("values"), has_range = axis.contains("range");
+    if (has_values == has_range)
+      throw InputError(source, ap, "needs exactly one of \"values\" and \"range\"");
+    if (has_values) {
+      const Json& values = axis["values"];
+      if (!values.is_array() || values.empty())
+        throw InputError(source, ap + ".values", "expected a non-empty array");
+      std::set<std::string> seen;
+      for (std::size_t v = 0; v < values.size(); ++v) {
+        const std::string text_v = values[v].dump();
+        if (!seen.insert(text_v).second)
+          throw InputError(source, ap + ".values[" + std::to_string(v) + "]",
+                           "value " + text_v + " appears twice");
+        out.values_json.push_back(text_v);
+      }
+    } else {
+      out.values_json = range_values(axis["range"], source, ap + ".range", options.max_variants);
+    }
+    total *= static_cast<double>(out.values_json.size());
+    if (total > static_cast<double>(options.max_variants))
+      throw InputError(
+          source, "axes",
+          "the product gives more than " + std::to_string(options.max_variants) + " variants");
+    probes.push_back({{out.path, out.values_json.front()}, ap + ".path"});
+    sweep.axes.push_back(std::move(out));
+  }
+  const auto n = static_cast<std::size_t>(total);
+  sweep.variants.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    SweepVariant& v = sweep.variants[i];
+    v.index = i;
+    // First axis slowest: decompose i in mixed radix, last axis fastest.
+    std::size_t rest = i;
+    v.overrides.resize(sweep.axes.size());
+    for (std::size_t a = sweep.axes.size(); a-- > 0;) {
+      const std::size_t m = sweep.axes[a].values_json.size();
+      v.overrides[a] = {sweep.axes[a].path, sweep.axes[a].values_json[rest % m]};
+      rest /= m;
+    }
+  }
+}
+
+// Mode "list": each variant's overrides as given.
+void read_list_variants(const Json& root, const std::string& source,
+                        const SweepParseOptions& options, Sweep& sweep, Probes& probes) {
+  if (root.contains("axes"))
+    throw InputError(source, "axes", "only for mode \"product\" (this sweep is \"list\")");
+  const Json& variants = require(root, "variants", source, "");
+  if (!variants.is_array() || variants.empty())
+    throw InputError(source, "variants", "expected a non-empty array of objects");
+  if (variants.size() > options.max_variants)
+    throw InputError(source, "variants",
+                     "more than " + std::to_string(options.max_variants) + " variants");
+  sweep.variants.resize(variants.size());
+  for (std::size_t i = 0; i < variants.size(); ++i) {
+    const std::string vp = "variants[" + std::to_string(i) + "]";
+    const Json& obj = variants[i];
+    if (!obj.is_object())
+      throw InputError(source, vp,
+                       "expected an object {\"json.path\": value, ...}, got " + type_name(obj));
+    SweepVariant& v = sweep.variants[i];
+    v.index = i;
+    for (auto it = obj.begin(); it != obj.end(); ++it) {
+      split_path(it.key(), source, vp + "." + it.key());
+      v.overrides.push_back({it.key(), it.value().dump()});
+      probes.push_back({v.overrides.back(), vp + "." + it.key()});
+    }
+  }
+}
+
+// Ids from the overrides, distinct.
+void assign_ids(Sweep& sweep, const std::string& source) {
+  std::map<std::string, std::size_t> ids;
+  for (SweepVariant& v : sweep.variants) {
+    v.id = variant_id(v.overrides);
+    auto [it, fresh] = ids.emplace(v.id, v.index);
+    if (!fresh)
+      throw InputError(
+          source,
+          sweep.mode == SweepMode::List ? "variants[" + std::to_string(v.index) + "]" : "axes",
+          "variant " + std::to_string(v.index) + " has the same overrides as variant " +
+              std::to_string(it->second) + " (id " + v.id + ")");
+  }
+}
+
+// Every path must fit the base job's structure (values are checked per variant by parse_job).
+void check_paths_fit_base_job(const Sweep& sweep, const Probes& probes,
+                              const std::string& source) {
+  std::set<std::string> probed;
+  for (const auto& [o, where] : probes) {
+    if (!probed.insert(o.path).second) continue;
+    try {
+      apply_overrides(sweep.base_text, {o}, sweep.base_job.string());
+    } catch (const InputError& e) {
+      throw InputError(source, where, "does not fit the base job: " + e.message());
+    }
+  }
+}
+
+}  // namespace
+
 Sweep parse_sweep(std::string_view text, const std::string& source,
                   const std::filesystem::path& folder, const SweepParseOptions& options) {
   Json root;
@@ -285,120 +415,14 @@ Sweep parse_sweep(std::string_view text, const std::string& source,
     throw InputError(source, "mode", "expected \"product\" or \"list\", got " + mode.dump());
   }
 
-  // Where each override path came from, to check it against the base job.
-  std::vector<std::pair<SweepOverride, std::string>> probes;
-
+  Probes probes;
   if (sweep.mode == SweepMode::Product) {
-    if (root.contains("variants"))
-      throw InputError(source, "variants", "only for mode \"list\" (this sweep is \"product\")");
-    const Json& axes = require(root, "axes", source, "");
-    if (!axes.is_array() || axes.empty())
-      throw InputError(source, "axes", "expected a non-empty array of axes");
-    std::set<std::string> paths;
-    double total = 1;
-    for (std::size_t a = 0; a < axes.size(); ++a) {
-      const std::string ap = "axes[" + std::to_string(a) + "]";
-      const Json& axis = axes[a];
-      if (!axis.is_object())
-        throw InputError(source, ap,
-                         "expected an object {path, values | range}, got " + type_name(axis));
-      check_keys(axis, {"path", "values", "range"}, source, ap);
-      const Json& path = require(axis, "path", source, ap);
-      if (!path.is_string()) throw InputError(source, ap + ".path", "expected a string");
-      SweepAxis out;
-      out.path = path.get<std::string>();
-      split_path(out.path, source, ap + ".path");
-      if (!paths.insert(out.path).second)
-        throw InputError(source, ap + ".path", "path \"" + out.path + "\" appears twice");
-      const bool has_values = axis.contains("values"), has_range = axis.contains("range");
-      if (has_values == has_range)
-        throw InputError(source, ap, "needs exactly one of \"values\" and \"range\"");
-      if (has_values) {
-        const Json& values = axis["values"];
-        if (!values.is_array() || values.empty())
-          throw InputError(source, ap + ".values", "expected a non-empty array");
-        std::set<std::string> seen;
-        for (std::size_t v = 0; v < values.size(); ++v) {
-          const std::string text_v = values[v].dump();
-          if (!seen.insert(text_v).second)
-            throw InputError(source, ap + ".values[" + std::to_string(v) + "]",
-                             "value " + text_v + " appears twice");
-          out.values_json.push_back(text_v);
-        }
-      } else {
-        out.values_json = range_values(axis["range"], source, ap + ".range", options.max_variants);
-      }
-      total *= static_cast<double>(out.values_json.size());
-      if (total > static_cast<double>(options.max_variants))
-        throw InputError(
-            source, "axes",
-            "the product gives more than " + std::to_string(options.max_variants) + " variants");
-      probes.push_back({{out.path, out.values_json.front()}, ap + ".path"});
-      sweep.axes.push_back(std::move(out));
-    }
-    const auto n = static_cast<std::size_t>(total);
-    sweep.variants.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      SweepVariant& v = sweep.variants[i];
-      v.index = i;
-      // First axis slowest: decompose i in mixed radix, last axis fastest.
-      std::size_t rest = i;
-      v.overrides.resize(sweep.axes.size());
-      for (std::size_t a = sweep.axes.size(); a-- > 0;) {
-        const std::size_t m = sweep.axes[a].values_json.size();
-        v.overrides[a] = {sweep.axes[a].path, sweep.axes[a].values_json[rest % m]};
-        rest /= m;
-      }
-    }
+    read_product_axes(root, source, options, sweep, probes);
   } else {
-    if (root.contains("axes"))
-      throw InputError(source, "axes", "only for mode \"product\" (this sweep is \"list\")");
-    const Json& variants = require(root, "variants", source, "");
-    if (!variants.is_array() || variants.empty())
-      throw InputError(source, "variants", "expected a non-empty array of objects");
-    if (variants.size() > options.max_variants)
-      throw InputError(source, "variants",
-                       "more than " + std::to_string(options.max_variants) + " variants");
-    sweep.variants.resize(variants.size());
-    for (std::size_t i = 0; i < variants.size(); ++i) {
-      const std::string vp = "variants[" + std::to_string(i) + "]";
-      const Json& obj = variants[i];
-      if (!obj.is_object())
-        throw InputError(source, vp,
-                         "expected an object {\"json.path\": value, ...}, got " + type_name(obj));
-      SweepVariant& v = sweep.variants[i];
-      v.index = i;
-      for (auto it = obj.begin(); it != obj.end(); ++it) {
-        split_path(it.key(), source, vp + "." + it.key());
-        v.overrides.push_back({it.key(), it.value().dump()});
-        probes.push_back({v.overrides.back(), vp + "." + it.key()});
-      }
-    }
+    read_list_variants(root, source, options, sweep, probes);
   }
-
-  // Ids, distinct.
-  std::map<std::string, std::size_t> ids;
-  for (SweepVariant& v : sweep.variants) {
-    v.id = variant_id(v.overrides);
-    auto [it, fresh] = ids.emplace(v.id, v.index);
-    if (!fresh)
-      throw InputError(
-          source,
-          sweep.mode == SweepMode::List ? "variants[" + std::to_string(v.index) + "]" : "axes",
-          "variant " + std::to_string(v.index) + " has the same overrides as variant " +
-              std::to_string(it->second) + " (id " + v.id + ")");
-  }
-
-  // Every path must fit the base job's structure (values are checked per variant by parse_job).
-  std::set<std::string> probed;
-  for (const auto& [o, where] : probes) {
-    if (!probed.insert(o.path).second) continue;
-    try {
-      apply_overrides(sweep.base_text, {o}, sweep.base_job.string());
-    } catch (const InputError& e) {
-      throw InputError(source, where, "does not fit the base job: " + e.message());
-    }
-  }
+  assign_ids(sweep, source);
+  check_paths_fit_base_job(sweep, probes, source);
   return sweep;
 }
 

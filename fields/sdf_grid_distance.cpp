@@ -1,0 +1,112 @@
+// Distance queries of a grid: trilinear reads, and exact distances to the nearest triangles.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+
+#include <openvdb/openvdb.h>
+#include <openvdb/math/Proximity.h>
+
+#include "fields/sdf_grid_impl.hpp"
+
+namespace vgrade::fields {
+
+struct SdfGrid::Accessor::State {
+  explicit State(const Impl& im)
+      : reader(im.grid->tree()), inv_voxel(1.0 / im.voxel_mm), voxel(im.voxel_mm), impl(&im) {
+    if (im.nearest) nearest.emplace(im.nearest->tree());
+  }
+  CachedTrilinear reader;
+  double inv_voxel;
+  double voxel;
+  const Impl* impl;
+  std::optional<openvdb::Int32Grid::ConstAccessor> nearest;
+};
+
+SdfGrid::Accessor::Accessor(const SdfGrid& grid) : state_(std::make_unique<State>(grid.impl())) {}
+SdfGrid::Accessor::~Accessor() = default;
+SdfGrid::Accessor::Accessor(Accessor&&) noexcept = default;
+SdfGrid::Accessor& SdfGrid::Accessor::operator=(Accessor&&) noexcept = default;
+
+double SdfGrid::Accessor::sample(Vec3 p) {
+  const double s = state_->inv_voxel;
+  return state_->reader.sample(p.x * s, p.y * s, p.z * s);
+}
+
+void SdfGrid::Accessor::sample(std::span<const Vec3> pts, std::span<double> out) {
+  const double s = state_->inv_voxel;
+  const std::size_t n = std::min(pts.size(), out.size());
+  for (std::size_t i = 0; i < n; ++i)
+    out[i] = state_->reader.sample(pts[i].x * s, pts[i].y * s, pts[i].z * s);
+}
+
+double SdfGrid::Accessor::distance(Vec3 p) {
+  State& st = *state_;
+  const double s = st.inv_voxel;
+  const openvdb::Vec3d q(p.x * s, p.y * s, p.z * s);
+  const double phi = st.reader.sample(q[0], q[1], q[2]);
+  if (!st.nearest) return phi;
+  const Impl& im = *st.impl;
+  // The nearest triangles of the 8 voxel centres around q: usually q's own nearest is one of
+  // them or around one of them (the walk below). The result is never below the true distance,
+  // and at most the distance to a corner's nearest triangle, d(corner) + |q − corner|.
+  const openvdb::Coord c0 = openvdb::Coord::floor(q);
+  std::array<openvdb::Int32, 8> ids{};
+  std::size_t n = 0;
+  const auto count = static_cast<openvdb::Int32>(im.triangles.size());
+  for (int k = 0; k < 8; ++k) {
+    const openvdb::Coord c = c0.offsetBy(k >> 2, (k >> 1) & 1, k & 1);
+    openvdb::Int32 id = 0;
+    if (!st.nearest->probeValue(c, id) || id < 0 || id >= count) return phi;
+    if (std::find(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(n), id) ==
+        ids.begin() + static_cast<std::ptrdiff_t>(n))
+      ids[n++] = id;
+  }
+  // The best triangle so far (ties to the lower index), and whether q's nearest point on it
+  // lies inside it, off its edges.
+  double best = std::numeric_limits<double>::infinity();
+  std::uint32_t best_id = 0;
+  bool interior = false;
+  const auto consider = [&](std::uint32_t id) {
+    const auto& t = im.triangles[id];
+    openvdb::Vec3d uvw;
+    const openvdb::Vec3d cp = openvdb::math::closestPointOnTriangleToPoint(t[0], t[1], t[2], q, uvw);
+    const double d2 = (cp - q).lengthSqr();
+    if (d2 < best || (d2 == best && id < best_id)) {
+      best = d2;
+      best_id = id;
+      interior = uvw[0] > 1e-9 && uvw[1] > 1e-9 && uvw[2] > 1e-9;
+    }
+  };
+  for (std::size_t k = 0; k < n; ++k) consider(static_cast<std::uint32_t>(ids[k]));
+  if (!std::isfinite(best)) return phi;  // degenerate candidates only
+  // Walk to a nearer triangle around the best one's corners while there is one (the voxel
+  // centres' nearest triangles can miss q's own by a few triangles on a fine mesh).
+  for (int step = 0; step < 16 && !interior; ++step) {
+    const std::uint32_t from = best_id;
+    for (const std::uint32_t v : im.corners[from])
+      for (std::uint32_t k = im.vertex_start[v]; k < im.vertex_start[v + 1]; ++k)
+        if (im.vertex_triangles[k] != from) consider(im.vertex_triangles[k]);
+    if (best_id == from) break;
+  }
+  const double d = std::sqrt(best) * st.voxel;
+  return phi < 0.0 ? -std::min(d, im.interior_band_mm) : std::min(d, im.exterior_band_mm);
+}
+
+void SdfGrid::Accessor::distance(std::span<const Vec3> pts, std::span<double> out) {
+  const std::size_t n = std::min(pts.size(), out.size());
+  if (!state_->nearest) return sample(pts.first(n), out.first(n));
+  for (std::size_t i = 0; i < n; ++i) out[i] = distance(pts[i]);
+}
+
+Vec3 SdfGrid::Accessor::gradient(Vec3 p) {
+  const double h = 0.5 * state_->voxel;
+  const double inv = 1.0 / (2.0 * h);
+  return {(sample({p.x + h, p.y, p.z}) - sample({p.x - h, p.y, p.z})) * inv,
+          (sample({p.x, p.y + h, p.z}) - sample({p.x, p.y - h, p.z})) * inv,
+          (sample({p.x, p.y, p.z + h}) - sample({p.x, p.y, p.z - h})) * inv};
+}
+
+}  // namespace vgrade::fields
