@@ -47,7 +47,7 @@ enum class SettingType {
 /// "number", "fraction", ... as the docs name them.
 std::string_view to_string(SettingType type);
 
-/// One row of the table. Setters live in settings_table.cpp, index-aligned with the rows.
+/// One row of the table. Setters live in settings_table_rows.cpp, index-aligned with the rows.
 struct SettingInfo {
   SettingGroup group = SettingGroup::Process;
   std::string key;     ///< dotted path inside the group, e.g. "speeds.perimeter_mm_s"

@@ -195,14 +195,15 @@ std::vector<Row> common_output_rows() {
 
 // Options of the directed-energy dialects (ded-esp, laser-power).
 std::vector<Row> directed_energy_output_rows() {
+  const std::vector<GcodeDialect> directed = {GcodeDialect::DedEsp, GcodeDialect::LaserPower};
   std::vector<Row> rows;
   rows.push_back(text<O>("process_on_code", "gcode.process_on_code", OUTPUT(gcode.process_on_code),
                          256, "line before every deposition path (empty = the dialect's, `M3`)")
-                     .only({GcodeDialect::DedEsp, GcodeDialect::LaserPower}));
+                     .only(directed));
   rows.push_back(text<O>("process_off_code", "gcode.process_off_code",
                          OUTPUT(gcode.process_off_code), 256,
                          "line after every deposition path (empty = the dialect's, `M5`)")
-                     .only({GcodeDialect::DedEsp, GcodeDialect::LaserPower}));
+                     .only(directed));
   rows.push_back(integer<O>("esp_decimals", "gcode.esp_decimals", OUTPUT(gcode.esp_decimals), 0, 9,
                             "", "digits of the default ESP word")
                      .only({GcodeDialect::DedEsp}));
@@ -214,44 +215,45 @@ std::vector<Row> directed_energy_output_rows() {
 
 // Options of the Marlin dialect.
 std::vector<Row> marlin_output_rows() {
+  const std::vector<GcodeDialect> marlin = {GcodeDialect::Marlin};
   std::vector<Row> rows;
   rows.push_back(number<O>("filament_diameter_mm", "gcode.filament_diameter_mm",
                            OUTPUT(gcode.filament_diameter_mm), Range::positive(50), "mm",
                            "feedstock diameter (E = bead volume / filament area)")
-                     .only({GcodeDialect::Marlin}));
+                     .only(marlin));
   rows.push_back(boolean<O>("relative_extrusion", "gcode.relative_extrusion",
                             OUTPUT(gcode.relative_extrusion),
                             "M83 relative E (false: M82 absolute)")
-                     .only({GcodeDialect::Marlin}));
+                     .only(marlin));
   rows.push_back(
       choice<O, BeadArea>("bead_area", "gcode.bead_area", OUTPUT(gcode.bead_area),
                           {{"stadium", BeadArea::Stadium}, {"rectangle", BeadArea::Rectangle}}, {},
                           "bead cross-section from width and layer height")
-          .only({GcodeDialect::Marlin}));
+          .only(marlin));
   rows.push_back(integer<O>("extrusion_decimals", "gcode.extrusion_decimals",
                             OUTPUT(gcode.extrusion_decimals), 0, 9, "",
                             "digits after the point of E")
-                     .only({GcodeDialect::Marlin}));
+                     .only(marlin));
   rows.push_back(number<O>("retract_length_mm", "gcode.retract_length_mm",
                            OUTPUT(gcode.retract_length_mm), Range::non_negative(100), "mm",
                            "filament pulled back on travel (0 = no retraction)")
-                     .only({GcodeDialect::Marlin}));
+                     .only(marlin));
   rows.push_back(number<O>("retract_speed_mm_s", "gcode.retract_speed_mm_s",
                            OUTPUT(gcode.retract_speed_mm_s), Range::positive(1000), "mm/s",
                            "retraction feed")
-                     .only({GcodeDialect::Marlin}));
+                     .only(marlin));
   rows.push_back(number<O>("retract_min_travel_mm", "gcode.retract_min_travel_mm",
                            OUTPUT(gcode.retract_min_travel_mm), Range::non_negative(1e4), "mm",
                            "shorter travel moves are not retracted")
-                     .only({GcodeDialect::Marlin}));
+                     .only(marlin));
   rows.push_back(number<O>("hotend_temperature_c", "gcode.hotend_temperature_c",
                            OUTPUT(gcode.hotend_temperature_c), Range::closed(0, 500), "°C",
                            "set by the start block (0 = not set)")
-                     .only({GcodeDialect::Marlin}));
+                     .only(marlin));
   rows.push_back(number<O>("bed_temperature_c", "gcode.bed_temperature_c",
                            OUTPUT(gcode.bed_temperature_c), Range::closed(0, 200), "°C",
                            "set by the start block (0 = not set)")
-                     .only({GcodeDialect::Marlin}));
+                     .only(marlin));
   return rows;
 }
 
