@@ -4,6 +4,7 @@
 #include <openvdb/io/File.h>
 
 #include "fields/field_set_impl.hpp"
+#include "fields/sdf_grid_impl.hpp"
 
 namespace vgrade::fields::field_set_impl {
 
@@ -118,6 +119,7 @@ LoadedVolume load_volume(const VolumeField& v, const std::string& path) {
   const std::string file = v.file.string();
   if (!std::filesystem::exists(v.file)) throw InputError(file, path + ".file", "file not found");
   try {
+    ensure_openvdb_initialized();  // a job may read a volume before any grid is built
     openvdb::io::File f(file);
     f.open(false);
     std::string name = v.grid;

@@ -22,7 +22,7 @@ endfunction()
 file(GLOB VGRADE_FUZZ_MESH_READER_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/io/mesh_reader*.cpp)
 add_library(vgrade_fuzz_mesh_reader OBJECT ${VGRADE_FUZZ_MESH_READER_SOURCES}
-            ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp)
+            ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp ${PROJECT_SOURCE_DIR}/core/mesh.cpp)
 target_link_libraries(vgrade_fuzz_mesh_reader PRIVATE vgrade::core OpenMeshCore)
 target_compile_features(vgrade_fuzz_mesh_reader PRIVATE cxx_std_20)
 target_compile_options(vgrade_fuzz_mesh_reader PRIVATE -fsanitize=fuzzer-no-link,address,undefined
@@ -32,8 +32,10 @@ foreach(ext stl obj ply off)
                 LIBS OpenMeshCore DEFS VGRADE_FUZZ_MESH_EXT=".${ext}")
 endforeach()
 
-# The job reader is io/job_file.cpp and its phases, io/job_file_*.cpp.
-file(GLOB VGRADE_FUZZ_JOB_FILE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/job_file*.cpp)
+# The job reader is io/job_file.cpp and its phases, io/job_file_*.cpp, the settings table and
+# its reader (io/settings_*.cpp) and the JSON limits.
+file(GLOB VGRADE_FUZZ_JOB_FILE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/job_file*.cpp
+     ${PROJECT_SOURCE_DIR}/io/settings_*.cpp ${PROJECT_SOURCE_DIR}/io/json_limits.cpp)
 vgrade_fuzzer(fuzz_job
               SOURCES fuzz_job.cpp ${VGRADE_FUZZ_JOB_FILE_SOURCES}
                       ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp
