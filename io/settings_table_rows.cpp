@@ -1,4 +1,6 @@
 // The settings table's rows, one statement per key, grouped as the documentation lists them.
+#include <algorithm>
+
 #include "io/settings_table_impl.hpp"
 
 namespace vgrade::io::settings_table_impl {
@@ -152,6 +154,18 @@ std::vector<Row> common_output_rows() {
                        if (f.empty() || f.find('/') != std::string::npos ||
                            f.find('\\') != std::string::npos || f == "." || f == "..")
                          r.fail(path, "must be a plain file name (no folders)");
+                       if (std::any_of(f.begin(), f.end(), [](char c) {
+                             return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+                           }))
+                         r.fail(path, "must not contain control characters (NUL, newlines)");
+                       // The run writes these itself: the G-code must not overwrite them.
+                       for (const char* taken : {"report.json", "previews"})
+                         if (f == taken)
+                           r.fail(path, std::string("'") + taken +
+                                            "' is written by every run; choose another name");
+                       if (f.front() == '.')
+                         r.fail(path, "must not start with '.' (hidden, and the run's "
+                                      "temporaries start so)");
                        t.output->gcode_file = std::move(f);
                      }}
                      .with_default("`<name>.gcode`")
