@@ -114,10 +114,9 @@ void BM_naive_iostream_ded_esp(benchmark::State& state) {
             {layer.points[path.first].x, layer.points[path.first].y, layer.z_mm});
         os << std::setprecision(3) << "G0 X" << s.x << " Y" << s.y << " Z" << s.z << '\n'
            << "M3\n";
-        for (std::uint32_t k = 0; k + 1 < path.count; ++k) {
-          const std::size_t i = path.first + k;
-          const Vec3 p = tp.to_machine.apply(
-              {layer.points[i + 1].x, layer.points[i + 1].y, layer.z_mm});
+        for (const Segment& seg : segments(layer, path)) {
+          const std::size_t i = seg.i;
+          const Vec3 p = tp.to_machine.apply({seg.b.x, seg.b.y, layer.z_mm});
           os << std::setprecision(3) << "G1 X" << p.x << " Y" << p.y << " Z" << p.z;
           const double feed = layer.speed_mm_s[i] * 60.0;
           if (feed != last_feed) {

@@ -72,11 +72,13 @@ std::size_t LayerToolpaths::segment_count() const {
 
 double LayerToolpaths::deposition_length_mm() const {
   double total = 0.0;
-  for (const Path& p : paths) {
-    if (p.kind == PathKind::Travel) continue;
-    for (std::uint32_t k = 0; k + 1 < p.count; ++k)
-      total += length(points[p.first + k + 1] - points[p.first + k]);
-  }
+  for_each_segment(*this, deposition_paths, [&](const Segment& s) { total += s.length_mm(); });
+  return total;
+}
+
+double path_length_mm(const LayerToolpaths& layer, const Path& path) {
+  double total = 0.0;
+  for (const Segment& s : segments(layer, path)) total += s.length_mm();
   return total;
 }
 

@@ -11,6 +11,7 @@
 /// Coordinates are millimetres in the slicing frame; `Toolpaths::to_machine` maps
 /// (x, y, layer z) to machine coordinates (identity for the default +Z direction).
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -77,6 +78,86 @@ struct LayerToolpaths {
   /// Sum of deposition segment lengths (all kinds except Travel), mm.
   double deposition_length_mm() const;
 };
+
+/// One segment of a path in a layer: from point `i` to point `i + 1`. `i` also indexes the
+/// segment's per-point values: `width_mm[i]`, `speed_mm_s[i]`, `channel(i, c)`.
+struct Segment {
+  const Path& path;
+  std::uint32_t k = 0;  ///< segment number within its path (0 = the first)
+  std::size_t i = 0;    ///< index of the start point in the layer's per-point arrays
+  Vec2 a;               ///< start point, slicing frame, mm
+  Vec2 b;               ///< end point, slicing frame, mm
+
+  /// Planar length, mm (computed on demand: loops that need no length pay none).
+  double length_mm() const { return length(b - a); }
+};
+
+/// The segments of one path, in print order, as a range of `Segment` values:
+/// `for (const Segment& s : segments(layer, path))`. The iterator is a segment number and two
+/// pointers; it compiles to the plain `for (k = 0; k + 1 < path.count; ++k)` loop.
+class PathSegments {
+ public:
+  class iterator {
+   public:
+    using value_type = Segment;
+    using difference_type = std::ptrdiff_t;
+    iterator() = default;
+    iterator(const Vec2* points, const Path* path, std::uint32_t k)
+        : points_(points), path_(path), k_(k) {}
+    Segment operator*() const {
+      const std::size_t i = std::size_t{path_->first} + k_;
+      return Segment{*path_, k_, i, points_[i], points_[i + 1]};
+    }
+    iterator& operator++() {
+      ++k_;
+      return *this;
+    }
+    iterator operator++(int) {
+      iterator old = *this;
+      ++k_;
+      return old;
+    }
+    bool operator==(const iterator& o) const { return k_ == o.k_; }
+
+   private:
+    const Vec2* points_ = nullptr;
+    const Path* path_ = nullptr;
+    std::uint32_t k_ = 0;
+  };
+
+  PathSegments(const LayerToolpaths& layer, const Path& path)
+      : points_(layer.points.data()), path_(&path) {}
+  iterator begin() const { return {points_, path_, 0}; }
+  iterator end() const { return {points_, path_, path_->segment_count()}; }
+  std::uint32_t size() const { return path_->segment_count(); }
+
+ private:
+  const Vec2* points_;
+  const Path* path_;
+};
+
+/// The segments of `path` (one of `layer.paths`).
+inline PathSegments segments(const LayerToolpaths& layer, const Path& path) {
+  return PathSegments(layer, path);
+}
+
+/// Path filters for `for_each_segment`.
+inline constexpr auto deposition_paths = [](const Path& p) { return p.kind != PathKind::Travel; };
+inline constexpr auto all_paths = [](const Path&) { return true; };
+
+/// Calls `f(const Segment&)` for every segment of the layer's paths that `keep(path)` accepts
+/// (`deposition_paths`, `all_paths` or any predicate on `Path`), in print order: paths in
+/// layer order, segments along each path. Inlined: the same code as the nested loops.
+template <class Filter, class F>
+void for_each_segment(const LayerToolpaths& layer, Filter&& keep, F&& f) {
+  for (const Path& p : layer.paths) {
+    if (!keep(p)) continue;
+    for (const Segment& s : segments(layer, p)) f(s);
+  }
+}
+
+/// Planar length of one path of `layer`, mm: its segments' lengths summed in print order.
+double path_length_mm(const LayerToolpaths& layer, const Path& path);
 
 /// A whole job's toolpaths.
 struct Toolpaths {

@@ -261,19 +261,18 @@ class Writer {
   }
 
   void write_header() {
-    std::size_t paths = 0, segments = 0;
+    std::size_t paths = 0, segment_total = 0;
     Range speed, width;
     std::vector<Range> channel(tp_.channels.size());
     for (const LayerToolpaths& layer : tp_.layers) {
       for (const Path& path : layer.paths) {
         ++paths;
-        segments += path.segment_count();
+        segment_total += path.segment_count();
         if (path.kind == PathKind::Travel) continue;
-        for (std::uint32_t k = 0; k + 1 < path.count; ++k) {
-          const std::size_t i = path.first + k;
-          speed.add(layer.speed_mm_s[i]);
-          width.add(layer.width_mm[i]);
-          for (std::size_t c = 0; c < channel.size(); ++c) channel[c].add(layer.channel(i, c));
+        for (const Segment& seg : segments(layer, path)) {
+          speed.add(layer.speed_mm_s[seg.i]);
+          width.add(layer.width_mm[seg.i]);
+          for (std::size_t c = 0; c < channel.size(); ++c) channel[c].add(layer.channel(seg.i, c));
         }
       }
     }
@@ -285,7 +284,7 @@ class Writer {
     comment_line("type names: " + std::string(to_string(type_names_)));
     comment_line("layers: " + std::to_string(tp_.layers.size()));
     comment_line("paths: " + std::to_string(paths));
-    comment_line("segments: " + std::to_string(segments));
+    comment_line("segments: " + std::to_string(segment_total));
     s = "deposition length: ";
     append_fixed(s, tp_.deposition_length_mm(), 3);
     comment_line(s + " mm");
@@ -534,15 +533,11 @@ class Writer {
     set_process(false);
     const MachinePoint first = machine(layer.points[path.first], layer.z_mm);
     travel_to(first);
-    double distance = 0.0;
-    for (std::uint32_t k = 0; k + 1 < path.count; ++k)
-      distance += length(layer.points[path.first + k + 1] - layer.points[path.first + k]);
-    const bool retracting = should_retract(distance);
+    const bool retracting = should_retract(path_length_mm(layer, path));
     if (retracting) retract();
-    for (std::uint32_t k = 0; k + 1 < path.count; ++k) {
-      const std::size_t i = path.first + k;
-      const double v = layer.speed_mm_s[i] > 0 ? layer.speed_mm_s[i] : opt_.travel_speed_mm_s;
-      rapid(machine(layer.points[i + 1], layer.z_mm), v);
+    for (const Segment& seg : segments(layer, path)) {
+      const float speed = layer.speed_mm_s[seg.i];
+      rapid(machine(seg.b, layer.z_mm), speed > 0 ? speed : opt_.travel_speed_mm_s);
     }
     if (retracting) unretract();
   }
@@ -556,14 +551,12 @@ class Writer {
     for (ResolvedWord& w : words_) w.last = kUnset;
     const std::size_t cc = layer.channel_count;
     const bool all_xyz = rules_.every_move_xyz;
-    for (std::uint32_t k = 0; k + 1 < path.count; ++k) {
-      const std::size_t i = path.first + k;
-      const MachinePoint to = machine(layer.points[i + 1], z);
-      if (rules_.extrusion) {
-        const double seg = length(layer.points[i + 1] - layer.points[i]);
-        e_exact_ += seg * bead_area_mm2(layer.width_mm[i], layer.height_mm, opt_.bead_area) *
-                    area_scale;
-      }
+    for (const Segment& seg : segments(layer, path)) {
+      const std::size_t i = seg.i;
+      const MachinePoint to = machine(seg.b, z);
+      if (rules_.extrusion)
+        e_exact_ += seg.length_mm() *
+                    bead_area_mm2(layer.width_mm[i], layer.height_mm, opt_.bead_area) * area_scale;
       // A move that rounds to no motion is dropped; its filament goes with the next move.
       if (same_position(to)) continue;
       if (layer.width_mm[i] != last_width_seen_) {

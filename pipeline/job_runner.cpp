@@ -212,16 +212,12 @@ double modulated_length_mm(const Job& job, const Toolpaths& graded) {
                               job.channels[c].nominal);
   double length_mm = 0.0;
   for (const LayerToolpaths& l : graded.layers)
-    for (const Path& p : l.paths) {
-      if (p.kind == PathKind::Travel) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-        const std::size_t i = p.first + k;
-        const bool off = std::any_of(graded_slots.begin(), graded_slots.end(), [&](const auto& g) {
-          return std::fabs(l.channel(i, g.first) - g.second) > 1e-9;
-        });
-        if (off) length_mm += length(l.points[i + 1] - l.points[i]);
-      }
-    }
+    for_each_segment(l, deposition_paths, [&](const Segment& s) {
+      const bool off = std::any_of(graded_slots.begin(), graded_slots.end(), [&](const auto& g) {
+        return std::fabs(l.channel(s.i, g.first) - g.second) > 1e-9;
+      });
+      if (off) length_mm += s.length_mm();
+    });
   return length_mm;
 }
 

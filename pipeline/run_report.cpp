@@ -35,23 +35,19 @@ struct ChannelTally {
 
 void tally_layer(const LayerToolpaths& l, std::size_t channel, double nominal, int decimals,
                  ChannelTally& t) {
-  for (const Path& p : l.paths) {
-    if (p.kind == PathKind::Travel) continue;
-    for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-      const std::size_t i = p.first + k;
-      const double v = l.channel(i, channel);
-      const double len = length(l.points[i + 1] - l.points[i]);
-      t.min = std::min(t.min, v);
-      t.max = std::max(t.max, v);
-      ++t.segments;
-      t.length += len;
-      if (std::fabs(v - nominal) > 1e-9) {
-        ++t.modulated_segments;
-        t.modulated_length += len;
-      }
-      t.length_by_value[format_fixed(v, decimals)] += len;
+  for_each_segment(l, deposition_paths, [&](const Segment& s) {
+    const double v = l.channel(s.i, channel);
+    const double len = s.length_mm();
+    t.min = std::min(t.min, v);
+    t.max = std::max(t.max, v);
+    ++t.segments;
+    t.length += len;
+    if (std::fabs(v - nominal) > 1e-9) {
+      ++t.modulated_segments;
+      t.modulated_length += len;
     }
-  }
+    t.length_by_value[format_fixed(v, decimals)] += len;
+  });
 }
 
 ordered_json tally_json(const ChannelTally& t) {
@@ -98,9 +94,7 @@ std::string run_report_json(const RunReportInput& in) {
     for (const LayerToolpaths& l : in.planned.layers)
       for (const Path& p : l.paths) {
         if (p.kind == PathKind::Travel || p.region >= names.size()) continue;
-        double len = 0.0;
-        for (std::uint32_t k = 0; k + 1 < p.count; ++k)
-          len += length(l.points[p.first + k + 1] - l.points[p.first + k]);
+        const double len = path_length_mm(l, p);
         ++paths[p.region];
         deposition_mm[p.region] += len;
         if (p.kind == PathKind::Infill) {

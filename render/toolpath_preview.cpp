@@ -35,14 +35,11 @@ int legend_room(const ColorScale& scale, const LegendOptions& legend) {
 std::pair<double, double> channel_range(const Toolpaths& paths, std::size_t channel) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const LayerToolpaths& l : paths.layers)
-    for (const Path& p : l.paths) {
-      if (p.kind == PathKind::Travel) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-        const double v = l.channel(p.first + k, channel);
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-      }
-    }
+    for_each_segment(l, deposition_paths, [&](const Segment& s) {
+      const double v = l.channel(s.i, channel);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    });
   if (!std::isfinite(lo)) {
     const double nominal = channel < paths.channels.nominal.size()
                                ? paths.channels.nominal[channel] : 0.0;
@@ -83,21 +80,17 @@ Canvas render_layer_preview(const Toolpaths& paths, std::size_t layer,
   if (!std::isfinite(lo.x)) lo = hi = Vec2{};
   const View view = fit_view(lo, hi, options.width_px - right_margin, options.height_px, 28);
 
-  for (const Path& p : l.paths) {
-    const bool travel = p.kind == PathKind::Travel;
-    for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-      const std::size_t i = p.first + k;
-      const Vec2 a = view.to_px(l.points[i]), b = view.to_px(l.points[i + 1]);
-      if (travel) {
-        canvas.draw_line(a, b, 1.0, kTravel);
-        continue;
-      }
-      const double w = std::max(1.0, l.width_mm[i] * view.px_per_mm * 0.8);
-      const Rgb color = by_channel ? scale(l.channel(i, static_cast<std::size_t>(options.channel)))
-                                   : kind_color(p.kind);
-      canvas.draw_line(a, b, w, color);
+  for_each_segment(l, all_paths, [&](const Segment& s) {
+    const Vec2 a = view.to_px(s.a), b = view.to_px(s.b);
+    if (s.path.kind == PathKind::Travel) {
+      canvas.draw_line(a, b, 1.0, kTravel);
+      return;
     }
-  }
+    const double w = std::max(1.0, l.width_mm[s.i] * view.px_per_mm * 0.8);
+    const Rgb color = by_channel ? scale(l.channel(s.i, static_cast<std::size_t>(options.channel)))
+                                 : kind_color(s.path.kind);
+    canvas.draw_line(a, b, w, color);
+  });
   std::string title = options.title;
   if (title.empty()) {
     title = "LAYER " + std::to_string(l.index) + "  Z ";
@@ -160,17 +153,13 @@ Canvas render_emboss_map(const Toolpaths& paths, std::size_t channel, Vec3 u_axi
   for (int pass = 0; pass < 2; ++pass)
     for (const LayerToolpaths& l : paths.layers) {
       const double thick = std::max(1.0, l.height_mm * view.px_per_mm);
-      for (const Path& p : l.paths) {
-        if (p.kind == PathKind::Travel) continue;
-        for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-          const std::size_t i = p.first + k;
-          const double value = l.channel(i, channel);
-          const bool modulated = std::fabs(value - nominal) > 1e-9;
-          if (modulated != (pass == 1)) continue;
-          strokes.push_back({view.to_px(project(l, i)), view.to_px(project(l, i + 1)), thick,
-                             modulated ? scale(value) : kNominalGrey});
-        }
-      }
+      for_each_segment(l, deposition_paths, [&](const Segment& s) {
+        const double value = l.channel(s.i, channel);
+        const bool modulated = std::fabs(value - nominal) > 1e-9;
+        if (modulated != (pass == 1)) return;
+        strokes.push_back({view.to_px(project(l, s.i)), view.to_px(project(l, s.i + 1)), thick,
+                           modulated ? scale(value) : kNominalGrey});
+      });
     }
   constexpr int kBandRows = 32;
   const int bands = (canvas.height() + kBandRows - 1) / kBandRows;

@@ -268,14 +268,11 @@ TEST_CASE("skins are planned on the clipped geometry: a floor under a pocket, a 
   auto skin_inside = [&](std::size_t i) {
     double len = 0.0;
     const LayerToolpaths& l = t.layers[i];
-    for (const Path& p : l.paths) {
-      if (p.kind != PathKind::Skin) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-        const Vec2 a = l.points[p.first + k], b = l.points[p.first + k + 1];
-        const Vec2 m = (a + b) * 0.5;
-        if (m.x > 5.5 && m.x < 14.5 && m.y > 5.5 && m.y < 14.5) len += length(b - a);
-      }
-    }
+    const auto skin = [](const Path& p) { return p.kind == PathKind::Skin; };
+    for_each_segment(l, skin, [&](const Segment& s) {
+      const Vec2 m = (s.a + s.b) * 0.5;
+      if (m.x > 5.5 && m.x < 14.5 && m.y > 5.5 && m.y < 14.5) len += s.length_mm();
+    });
     return len;
   };
   auto deposits_inside = [&](std::size_t i) {

@@ -190,8 +190,7 @@ TEST_CASE("pieces shorter than min_segment_mm merge instead of chattering",
   const LayerToolpaths& l = graded.layers[0];
   CHECK(l.paths[0].count == 3);  // no split: 0, 30, 100
   CHECK(report.channels[0].merged_short >= 1);
-  for (std::uint32_t k = 0; k + 1 < l.paths[0].count; ++k)
-    CHECK(l.channel(l.paths[0].first + k, 0) == 1.0f);
+  for (const Segment& s : segments(l, l.paths[0])) CHECK(l.channel(s.i, 0) == 1.0f);
 }
 
 TEST_CASE("continuous fields stay within tolerance with fewer pieces than uniform",
@@ -204,19 +203,15 @@ TEST_CASE("continuous fields stay within tolerance with fewer pieces than unifor
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (const LayerToolpaths& l : graded.layers)
-    for (const Path& p : l.paths) {
-      if (p.kind == PathKind::Travel) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-        const Vec2 a = l.points[p.first + k], b = l.points[p.first + k + 1];
-        for (int i = 0; i < 20; ++i) {
-          const Vec2 q = a + (b - a) * u(rng);
-          const Vec3 pt{q.x, q.y, 0};
-          double v = 0;
-          truth.sample(1, std::span<const Vec3>(&pt, 1), 0, std::span<double>(&v, 1));
-          CHECK(std::fabs(l.channel(p.first + k, 1) - v) <= 0.05 + 1e-5);
-        }
+    for_each_segment(l, deposition_paths, [&](const Segment& s) {
+      for (int i = 0; i < 20; ++i) {
+        const Vec2 q = s.a + (s.b - s.a) * u(rng);
+        const Vec3 pt{q.x, q.y, 0};
+        double v = 0;
+        truth.sample(1, std::span<const Vec3>(&pt, 1), 0, std::span<double>(&v, 1));
+        CHECK(std::fabs(l.channel(s.i, 1) - v) <= 0.05 + 1e-5);
       }
-    }
+    });
   CHECK(report.channels[0].max_deviation <= 0.05 + 1e-12);
   CHECK(report.channels[0].pieces > 0);
   CHECK(report.channels[0].pieces <= report.channels[0].uniform_pieces);
@@ -262,7 +257,7 @@ TEST_CASE("a set-point ramp turns a step into a staircase within tolerance steps
   const Path& line = l.paths[0];
   // 1.0 → 1.5 in steps of at most 0.1: 5 steps, 4 intermediate pieces per boundary.
   std::vector<float> values;
-  for (std::uint32_t k = 0; k + 1 < line.count; ++k) values.push_back(l.channel(line.first + k, 0));
+  for (const Segment& s : segments(l, line)) values.push_back(l.channel(s.i, 0));
   for (std::size_t i = 1; i < values.size(); ++i)
     CHECK(std::fabs(values[i] - values[i - 1]) <= 0.1f + 1e-6f);
   // The ramp starts 2 mm before the boundary at x = 40 and ends 2 mm after it.
@@ -286,10 +281,9 @@ TEST_CASE("a set-point ramp keeps its steps at least min_segment_mm long",
   const Path& line = l.paths[0];
   std::vector<float> values;
   std::vector<double> lengths;
-  for (std::uint32_t k = 0; k + 1 < line.count; ++k) {
-    const std::size_t i = line.first + k;
-    const float v = l.channel(i, 0);
-    const double len = length(l.points[i + 1] - l.points[i]);
+  for (const Segment& s : segments(l, line)) {
+    const float v = l.channel(s.i, 0);
+    const double len = s.length_mm();
     if (!values.empty() && values.back() == v) {
       lengths.back() += len;  // one piece over a path vertex
     } else {
@@ -318,12 +312,11 @@ TEST_CASE("a set-point ramp survives when its steps fit min_segment_mm exactly",
     const LayerToolpaths& l = graded.layers[0];
     const Path& line = l.paths[0];
     std::size_t intermediate = 0;
-    for (std::uint32_t k = 0; k + 1 < line.count; ++k) {
-      const std::size_t i = line.first + k;
-      const float v = l.channel(i, 0);
+    for (const Segment& s : segments(l, line)) {
+      const float v = l.channel(s.i, 0);
       if (v > 1.0f && v < 1.5f) {
         ++intermediate;
-        CHECK(length(l.points[i + 1] - l.points[i]) > min_seg - 1e-9);
+        CHECK(s.length_mm() > min_seg - 1e-9);
       }
     }
     // Up and down: the steps that fit strictly, on both sides.
@@ -343,13 +336,12 @@ TEST_CASE("a flat stretch keeps its exact value up to where the field leaves it"
   // Every piece that ends before the rise (x <= 50) is exactly nominal, not 1.01; the first
   // change comes where the field reaches 1 + tol, at x = 51.
   bool changed = false;
-  for (std::uint32_t k = 0; k + 1 < line.count; ++k) {
-    const double x1 = l.points[line.first + k + 1].x;
-    const float v = l.channel(line.first + k, 0);
-    if (x1 <= 50.0 + 1e-9) CHECK(v == 1.0f);
+  for (const Segment& s : segments(l, line)) {
+    const float v = l.channel(s.i, 0);
+    if (s.b.x <= 50.0 + 1e-9) CHECK(v == 1.0f);
     if (!changed && v != 1.0f) {
       changed = true;
-      CHECK(l.points[line.first + k].x == Approx(51.0).margin(0.05));
+      CHECK(s.a.x == Approx(51.0).margin(0.05));
     }
   }
   CHECK(changed);

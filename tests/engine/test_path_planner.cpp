@@ -38,23 +38,12 @@ std::size_t count_kind(const LayerToolpaths& l, PathKind kind) {
       std::count_if(l.paths.begin(), l.paths.end(), [&](const Path& p) { return p.kind == kind; }));
 }
 
-double path_length(const LayerToolpaths& l, const Path& p) {
-  double s = 0.0;
-  for (std::uint32_t k = 0; k + 1 < p.count; ++k)
-    s += length(l.points[p.first + k + 1] - l.points[p.first + k]);
-  return s;
-}
-
 // Σ length × width × height over deposition segments, mm³.
 double deposited_volume(const Toolpaths& t) {
   double v = 0.0;
   for (const LayerToolpaths& l : t.layers)
-    for (const Path& p : l.paths) {
-      if (p.kind == PathKind::Travel) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k)
-        v += length(l.points[p.first + k + 1] - l.points[p.first + k]) * l.width_mm[p.first + k] *
-             l.height_mm;
-    }
+    for_each_segment(l, deposition_paths,
+                     [&](const Segment& s) { v += s.length_mm() * l.width_mm[s.i] * l.height_mm; });
   return v;
 }
 
@@ -169,7 +158,7 @@ TEST_CASE("box stack: skins in the first and last layers only, sensible volume",
     CHECK(inset_at < outer_at);
     for (const Path& p : l.paths)
       if (p.kind == PathKind::OuterPerimeter)
-        CHECK(path_length(l, p) == Approx(4 * (20 - 0.45)).margin(1e-4));
+        CHECK(path_length_mm(l, p) == Approx(4 * (20 - 0.45)).margin(1e-4));
   }
   // Expected material: the 0.9 mm perimeter band and the skins solid, the rest at 20 %.
   const double h = 0.2, core = std::pow(20.0 - 1.8, 2), band = 400.0 - core;
@@ -197,7 +186,7 @@ TEST_CASE("the double-bead wall plans to two open skeleton paths per layer and n
       ++deposit;
       CHECK(p.kind == PathKind::Skeleton);
       CHECK_FALSE(p.closed);
-      CHECK(path_length(l, p) == Approx(175.0 - w).margin(1e-4));
+      CHECK(path_length_mm(l, p) == Approx(175.0 - w).margin(1e-4));
     }
     CHECK(deposit == 2);
   }

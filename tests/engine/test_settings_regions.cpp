@@ -72,12 +72,6 @@ struct Box {
 };
 constexpr Box kBoxA{4, 4, 16, 16}, kBoxB{24, 24, 36, 36};
 
-double seg_length(const LayerToolpaths& l, const Path& p) {
-  double s = 0.0;
-  for (std::uint32_t k = 0; k + 1 < p.count; ++k)
-    s += length(l.points[p.first + k + 1] - l.points[p.first + k]);
-  return s;
-}
 
 // Sorted distinct offsets of a layer's raster lines (kind, region) across the raster direction.
 std::vector<double> line_offsets(const LayerToolpaths& l, PathKind kind, std::uint32_t region,
@@ -124,7 +118,7 @@ double infill_length(const Toolpaths& t, std::uint32_t region, std::size_t layer
   double s = 0.0;
   const LayerToolpaths& l = t.layers[layer];
   for (const Path& p : l.paths)
-    if (p.kind == PathKind::Infill && p.region == region) s += seg_length(l, p);
+    if (p.kind == PathKind::Infill && p.region == region) s += path_length_mm(l, p);
   return s;
 }
 
@@ -195,13 +189,11 @@ TEST_CASE("settings regions: infill = false leaves the box empty", "[settings_re
       CHECK(p.region != 1);
       if (p.region == 2) (p.kind == PathKind::Skin ? skin_b : infill_b) += 1;
       if (p.kind != PathKind::Infill && p.kind != PathKind::Skin) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-        const Vec2 a = l.points[p.first + k], b = l.points[p.first + k + 1];
+      for (const Segment& seg : segments(l, p))
         for (int j = 0; j <= 16; ++j) {
-          const Vec2 q = a + (b - a) * (j / 16.0);
+          const Vec2 q = seg.a + (seg.b - seg.a) * (j / 16.0);
           CHECK_FALSE(kBoxA.contains(q, 0.5 * kBead));
         }
-      }
     }
   }
   CHECK(skin_b > 0);    // box b's skin stays solid ...

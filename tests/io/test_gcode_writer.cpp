@@ -69,24 +69,20 @@ std::vector<ExpectedSegment> expected_segments(const Toolpaths& tp) {
   const int power = tp.channels.index_of("power_w");
   for (std::size_t l = 0; l < tp.layers.size(); ++l) {
     const LayerToolpaths& layer = tp.layers[l];
-    for (const Path& p : layer.paths) {
-      if (p.kind == PathKind::Travel) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-        const std::size_t i = p.first + k;
-        ExpectedSegment s;
-        const Vec2 b = layer.points[i + 1];
-        s.end = tp.to_machine.apply({b.x, b.y, layer.z_mm});
-        s.length_mm = length(layer.points[i + 1] - layer.points[i]);
-        s.width = layer.width_mm[i];
-        s.speed = layer.speed_mm_s[i];
-        s.esp = esp >= 0 ? layer.channel(i, static_cast<std::size_t>(esp)) : 0.0f;
-        s.power = power >= 0 ? layer.channel(i, static_cast<std::size_t>(power)) : 0.0f;
-        s.height = layer.height_mm;
-        s.kind = p.kind;
-        s.layer = static_cast<int>(l);
-        out.push_back(s);
-      }
-    }
+    for_each_segment(layer, deposition_paths, [&](const Segment& seg) {
+      const std::size_t i = seg.i;
+      ExpectedSegment s;
+      s.end = tp.to_machine.apply({seg.b.x, seg.b.y, layer.z_mm});
+      s.length_mm = seg.length_mm();
+      s.width = layer.width_mm[i];
+      s.speed = layer.speed_mm_s[i];
+      s.esp = esp >= 0 ? layer.channel(i, static_cast<std::size_t>(esp)) : 0.0f;
+      s.power = power >= 0 ? layer.channel(i, static_cast<std::size_t>(power)) : 0.0f;
+      s.height = layer.height_mm;
+      s.kind = seg.path.kind;
+      s.layer = static_cast<int>(l);
+      out.push_back(s);
+    });
   }
   return out;
 }

@@ -72,28 +72,22 @@ OracleResult compare_with_exact(const pipeline::JobResult& r, std::size_t leaf_i
     const LayerToolpaths& l = r.graded.layers[li];
     const ExPolygons& cut = leaf.layers[li].polygons;
     double graded_inside = 0.0;
-    for (const Path& p : l.paths) {
-      if (p.kind == PathKind::Travel) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-        const std::size_t i = p.first + k;
-        if (l.channel(i, static_cast<std::size_t>(esp)) > 1.25f)
-          graded_inside += length(l.points[i + 1] - l.points[i]);
-        if (k > 0 && l.channel(i, esp) != l.channel(i - 1, esp)) {
-          ++out.change_points;
-          // In the layer plane, against the exact cross-section at the layer's cut ...
-          const double e = distance_to_rings(l.points[i], cut);
-          if (e <= half_voxel) ++out.points_within_half_voxel_in_plane;
-          // ... and in 3D, against the child's surface (what a distance field resolves: where
-          // the surface runs nearly parallel to the layers, a sub-voxel error in z moves the
-          // in-plane crossing much further).
-          const Vec3 m = r.graded.to_machine.apply(
-              {l.points[i].x, l.points[i].y, l.z_mm - 0.5 * l.height_mm});
-          const auto near = closest_point(r.parts[leaf_index].mesh, m);
-          REQUIRE(near);
-          out.worst_point_error = std::max(out.worst_point_error, near->distance);
-        }
-      }
-    }
+    for_each_segment(l, deposition_paths, [&](const Segment& s) {
+      const std::size_t i = s.i;
+      if (l.channel(i, static_cast<std::size_t>(esp)) > 1.25f) graded_inside += s.length_mm();
+      if (s.k == 0 || l.channel(i, esp) == l.channel(i - 1, esp)) return;
+      ++out.change_points;
+      // In the layer plane, against the exact cross-section at the layer's cut ...
+      const double e = distance_to_rings(s.a, cut);
+      if (e <= half_voxel) ++out.points_within_half_voxel_in_plane;
+      // ... and in 3D, against the child's surface (what a distance field resolves: where
+      // the surface runs nearly parallel to the layers, a sub-voxel error in z moves the
+      // in-plane crossing much further).
+      const Vec3 m = r.graded.to_machine.apply({s.a.x, s.a.y, l.z_mm - 0.5 * l.height_mm});
+      const auto near = closest_point(r.parts[leaf_index].mesh, m);
+      REQUIRE(near);
+      out.worst_point_error = std::max(out.worst_point_error, near->distance);
+    });
     // Exact: clip the planned (unsplit) paths against the cross-section.
     const LayerToolpaths& planned = r.planned.layers[li];
     std::vector<Polyline> lines;
@@ -167,18 +161,16 @@ TEST_CASE("a halo ramp around a sectioned child jumps exactly on the child's sec
   std::size_t esp_changes = 0, power_jumps = 0, jumps_on_section = 0, ramp_pieces = 0;
   for (std::size_t li = 0; li < r.graded.layers.size(); ++li) {
     const LayerToolpaths& l = r.graded.layers[li];
-    for (const Path& p : l.paths) {
-      if (p.kind == PathKind::Travel) continue;
-      for (std::uint32_t k = 1; k + 1 < p.count; ++k) {
-        const std::size_t i = p.first + k;
-        if (l.channel(i, esp) != l.channel(i - 1, esp)) ++esp_changes;
-        const double jump = std::fabs(l.channel(i, pw) - l.channel(i - 1, pw));
-        if (jump > 0.0 && jump < 150.0) ++ramp_pieces;
-        if (jump < 150.0) continue;  // a step of the ramp, not its jump at the surface
-        ++power_jumps;
-        if (distance_to_rings(l.points[i], leaf.layers[li].polygons) <= 1e-6) ++jumps_on_section;
-      }
-    }
+    for_each_segment(l, deposition_paths, [&](const Segment& s) {
+      if (s.k == 0) return;  // a change is between this segment and the one before
+      const std::size_t i = s.i;
+      if (l.channel(i, esp) != l.channel(i - 1, esp)) ++esp_changes;
+      const double jump = std::fabs(l.channel(i, pw) - l.channel(i - 1, pw));
+      if (jump > 0.0 && jump < 150.0) ++ramp_pieces;
+      if (jump < 150.0) return;  // a step of the ramp, not its jump at the surface
+      ++power_jumps;
+      if (distance_to_rings(s.a, leaf.layers[li].polygons) <= 1e-6) ++jumps_on_section;
+    });
   }
   CHECK(esp_changes > 100);
   CHECK(power_jumps == esp_changes);
@@ -413,14 +405,12 @@ TEST_CASE("settings regions: the example job plans dense and empty boxes", "[set
         ++dense;
       }
       if (p.kind != PathKind::Infill) continue;
-      for (std::uint32_t k = 0; k + 1 < p.count; ++k) {
-        const Vec2 a = l.points[p.first + k], b = l.points[p.first + k + 1];
+      for (const Segment& s : segments(l, p))
         for (int j = 0; j <= 16; ++j) {
           // empty_b spans x, y in [24, 36]: nothing within it, 0.25 mm in from its sides.
-          const Vec2 q = a + (b - a) * (j / 16.0);
+          const Vec2 q = s.a + (s.b - s.a) * (j / 16.0);
           CHECK_FALSE((q.x > 24.25 && q.x < 35.75 && q.y > 24.25 && q.y < 35.75));
         }
-      }
     }
   }
   CHECK(dense > 0);
