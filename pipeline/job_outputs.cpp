@@ -44,79 +44,64 @@ std::pair<Vec3, Vec3> emboss_axes(const TriangleMesh& child, const BBox3& build_
   return {u, v};
 }
 
-}  // namespace
+/// One output file, rendered in memory.
+struct Render {
+  std::filesystem::path file;  ///< relative to the output folder
+  int cost = 0;                ///< 2 emboss maps, 1 the G-code, 0 the rest
+  std::function<std::string()> bytes;
+};
 
-void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& options) {
-  RunSummary& summary = result.summary;
+/// Layer previews (evenly spread, coloured by the first graded channel, else by path kind) and
+/// one emboss map per child part (or one along -Y when grading has no child).
+void add_preview_renders(const JobResult& result, const RunOptions& options,
+                         std::vector<Render>& renders) {
+  const Toolpaths& graded = result.graded;
   const std::vector<PlacedPart>& parts = result.parts;
   const PlacedPart& build = parts[result.build_index];
-  const LayerStack& stack = result.stack;
-  const Toolpaths& graded = result.graded;
-  const ChannelSchema& schema = graded.channels;
-  // Render everything in memory first, then write: no partial output on failure. The files are
-  // independent, so they are rendered in parallel, each into its own slot, the longest first
-  // (an emboss map draws every segment of the part, then the G-code).
-  auto t0 = Clock::now();
-  struct Render {
-    std::filesystem::path file;
-    int cost = 0;  // 2 emboss maps, 1 the G-code, 0 the rest
-    std::function<std::string()> bytes;
-  };
-  std::vector<Render> renders;
-  const std::string base = job.name.empty() ? "job" : job.name;
-  const std::string gcode_name =
-      job.output.gcode_file.empty() ? base + ".gcode" : job.output.gcode_file;
-  renders.push_back({gcode_name, 1, [&] { return io::gcode_to_string(graded, job.output.gcode); }});
-
-  RunReportInput ri{job,         stack,        result.planned,   graded,
-                    result.plan, result.grade, summary.warnings, result.graded_channels};
-  if (result.fields) ri.fields = &result.fields->report();
-  if (!result.clipping.parts.empty()) ri.clipping = &result.clipping;
-  renders.push_back({"report.json", 0, [&, ri] { return run_report_json(ri); }});
-
-  if (options.previews) {
-    // Colour previews by the first graded channel, else by path kind.
-    int colour_channel = -1;
-    if (!result.graded_channels.empty())
-      colour_channel = schema.index_of(result.graded_channels.front());
-    const std::size_t n = graded.layers.size();
-    const std::size_t count = std::min(options.max_layer_previews, n);
-    std::set<std::size_t> picks;
-    for (std::size_t k = 0; k < count; ++k)
-      picks.insert(count == 1 ? 0 : (k * (n - 1)) / (count - 1));
-    for (std::size_t layer : picks) {
-      render::PreviewOptions po;
-      po.channel = colour_channel;
-      char name[64];
-      std::snprintf(name, sizeof name, "previews/layer_%04zu.png", layer);
-      renders.push_back({name, 0, [&graded, layer, po] {
-                           return render::encode_png(render::render_layer_preview(graded, layer, po).image());
-                         }});
-    }
-    if (colour_channel >= 0) {
-      // One emboss map per child part (or one along -Y when grading has no child).
-      const auto emboss_map = [&](const std::string& file, Vec3 u, Vec3 v, std::string title) {
-        render::PreviewOptions po;
-        po.width_px = 1100;
-        po.height_px = 900;
-        po.title = std::move(title);
-        const auto channel = static_cast<std::size_t>(colour_channel);
-        renders.push_back({file, 2, [&graded, channel, u, v, po] {
-                             return render::encode_png(render::render_emboss_map(graded, channel, u, v, po).image());
-                           }});
-      };
-      bool any = false;
-      for (const PlacedPart& p : parts) {
-        if (p.role != io::PartRole::Child) continue;
-        any = true;
-        const auto [u, v] =
-            emboss_axes(p.mesh, build.mesh.bbox(), stack.to_machine.apply_linear({0, 0, 1}));
-        emboss_map("previews/emboss_map_" + p.name + ".png", u, v, "EMBOSS MAP: " + p.name);
-      }
-      if (!any) emboss_map("previews/emboss_map.png", {1, 0, 0}, {0, 0, 1}, "");
-    }
+  int colour_channel = -1;
+  if (!result.graded_channels.empty())
+    colour_channel = graded.channels.index_of(result.graded_channels.front());
+  const std::size_t n = graded.layers.size();
+  const std::size_t count = std::min(options.max_layer_previews, n);
+  std::set<std::size_t> picks;
+  for (std::size_t k = 0; k < count; ++k)
+    picks.insert(count == 1 ? 0 : (k * (n - 1)) / (count - 1));
+  for (std::size_t layer : picks) {
+    render::PreviewOptions po;
+    po.channel = colour_channel;
+    char name[64];
+    std::snprintf(name, sizeof name, "previews/layer_%04zu.png", layer);
+    renders.push_back({name, 0, [&graded, layer, po] {
+                         return render::encode_png(
+                             render::render_layer_preview(graded, layer, po).image());
+                       }});
   }
+  if (colour_channel < 0) return;
+  const auto emboss_map = [&](const std::string& file, Vec3 u, Vec3 v, std::string title) {
+    render::PreviewOptions po;
+    po.width_px = 1100;
+    po.height_px = 900;
+    po.title = std::move(title);
+    const auto channel = static_cast<std::size_t>(colour_channel);
+    renders.push_back({file, 2, [&graded, channel, u, v, po] {
+                         return render::encode_png(
+                             render::render_emboss_map(graded, channel, u, v, po).image());
+                       }});
+  };
+  bool any = false;
+  for (const PlacedPart& p : parts) {
+    if (p.role != io::PartRole::Child) continue;
+    any = true;
+    const auto [u, v] =
+        emboss_axes(p.mesh, build.mesh.bbox(), result.stack.to_machine.apply_linear({0, 0, 1}));
+    emboss_map("previews/emboss_map_" + p.name + ".png", u, v, "EMBOSS MAP: " + p.name);
+  }
+  if (!any) emboss_map("previews/emboss_map.png", {1, 0, 0}, {0, 0, 1}, "");
+}
 
+/// Renders every file in parallel, each into its own slot, the costliest first.
+std::vector<std::pair<std::filesystem::path, std::string>> render_all(
+    const std::vector<Render>& renders) {
   std::vector<std::pair<std::filesystem::path, std::string>> files(renders.size());
   std::vector<std::size_t> order(renders.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -127,6 +112,44 @@ void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& 
     const Render& r = renders[order[k]];
     files[order[k]] = {r.file, r.bytes()};
   });
+  return files;
+}
+
+/// The placed parts as binary STL files in `dir` (machine frame).
+void export_meshes(const std::vector<PlacedPart>& parts, const std::filesystem::path& dir,
+                   RunSummary& summary) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(dir.string(), "", "cannot create the folder: " + ec.message());
+  for (const PlacedPart& p : parts) {
+    const auto path = dir / (p.name + ".stl");
+    io::write_binary_stl(path, p.mesh, "vgrade part " + p.name + " (machine frame, mm)");
+    summary.files.push_back(path);
+  }
+}
+
+}  // namespace
+
+void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& options) {
+  RunSummary& summary = result.summary;
+  const Toolpaths& graded = result.graded;
+  // Render everything in memory first, then write: no partial output on failure. The files are
+  // independent, so they are rendered in parallel, the longest first (an emboss map draws every
+  // segment of the part, then the G-code).
+  auto t0 = Clock::now();
+  std::vector<Render> renders;
+  const std::string base = job.name.empty() ? "job" : job.name;
+  const std::string gcode_name =
+      job.output.gcode_file.empty() ? base + ".gcode" : job.output.gcode_file;
+  renders.push_back({gcode_name, 1, [&] { return io::gcode_to_string(graded, job.output.gcode); }});
+
+  RunReportInput ri{job,         result.stack, result.planned,   graded,
+                    result.plan, result.grade, summary.warnings, result.graded_channels};
+  if (result.fields) ri.fields = &result.fields->report();
+  if (!result.clipping.parts.empty()) ri.clipping = &result.clipping;
+  renders.push_back({"report.json", 0, [&, ri] { return run_report_json(ri); }});
+  if (options.previews) add_preview_renders(result, options, renders);
+  const auto files = render_all(renders);
 
   std::error_code ec;
   std::filesystem::create_directories(options.output_dir / "previews", ec);
@@ -138,17 +161,7 @@ void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& 
     write_file_atomically(path, bytes);
     summary.files.push_back(path);
   }
-  if (options.export_meshes_dir) {
-    std::filesystem::create_directories(*options.export_meshes_dir, ec);
-    if (ec)
-      throw InputError(options.export_meshes_dir->string(), "",
-                       "cannot create the folder: " + ec.message());
-    for (const PlacedPart& p : parts) {
-      const auto path = *options.export_meshes_dir / (p.name + ".stl");
-      io::write_binary_stl(path, p.mesh, "vgrade part " + p.name + " (machine frame, mm)");
-      summary.files.push_back(path);
-    }
-  }
+  if (options.export_meshes_dir) export_meshes(result.parts, *options.export_meshes_dir, summary);
   summary.timings.write_s = seconds_since(t0);
 }
 

@@ -63,95 +63,82 @@ ordered_json tally_json(const ChannelTally& t) {
   return j;
 }
 
-}  // namespace
-
-std::string run_report_json(const RunReportInput& in) {
-  ordered_json j;
-  j["generator"] = "vgrade";
-  j["job"] = in.job.name;
-  j["dialect"] = std::string(to_string(in.job.output.gcode.dialect));
-  j["layers"] = in.graded.layers.size();
-  j["segments_planned"] = in.planned.segment_count();
-  j["segments_graded"] = in.graded.segment_count();
-  j["deposition_length_mm"] = r6(in.graded.deposition_length_mm());
-  j["slice"] = {{"open_loops_closed", in.stack.report.open_loops_closed},
-                {"open_loops_dropped", in.stack.report.open_loops_dropped},
-                {"degenerate_faces", in.stack.report.degenerate_faces}};
-  j["plan"] = {{"outer_loops", in.plan.outer_loops},       {"inset_loops", in.plan.inset_loops},
-               {"thin_regions", in.plan.thin_regions},     {"skeleton_paths", in.plan.skeleton_paths},
-               {"skin_paths", in.plan.skin_paths},         {"infill_paths", in.plan.infill_paths},
-               {"travel_paths", in.plan.travel_paths},     {"skin_layers", in.plan.skin_layers},
-               {"dropped_paths", in.plan.dropped_paths}};
-
-  // Paths per settings region (Path::region: 0 = the build's own settings, r = the r-th
-  // settings part in file order), counted on the planned toolpaths.
-  {
-    std::vector<std::string> names{"build"};
-    for (const Part& p : in.job.parts)
-      if (p.role == PartRole::Settings) names.push_back(p.name);
-    std::vector<std::size_t> paths(names.size(), 0), infill(names.size(), 0);
-    std::vector<double> infill_mm(names.size(), 0.0), deposition_mm(names.size(), 0.0);
-    for (const LayerToolpaths& l : in.planned.layers)
-      for (const Path& p : l.paths) {
-        if (p.kind == PathKind::Travel || p.region >= names.size()) continue;
-        const double len = path_length_mm(l, p);
-        ++paths[p.region];
-        deposition_mm[p.region] += len;
-        if (p.kind == PathKind::Infill) {
-          ++infill[p.region];
-          infill_mm[p.region] += len;
-        }
+/// Paths per settings region (Path::region: 0 = the build's own settings, r = the r-th
+/// settings part in file order), counted on the planned toolpaths.
+ordered_json regions_json(const RunReportInput& in) {
+  std::vector<std::string> names{"build"};
+  for (const Part& p : in.job.parts)
+    if (p.role == PartRole::Settings) names.push_back(p.name);
+  std::vector<std::size_t> paths(names.size(), 0), infill(names.size(), 0);
+  std::vector<double> infill_mm(names.size(), 0.0), deposition_mm(names.size(), 0.0);
+  for (const LayerToolpaths& l : in.planned.layers)
+    for (const Path& p : l.paths) {
+      if (p.kind == PathKind::Travel || p.region >= names.size()) continue;
+      const double len = path_length_mm(l, p);
+      ++paths[p.region];
+      deposition_mm[p.region] += len;
+      if (p.kind == PathKind::Infill) {
+        ++infill[p.region];
+        infill_mm[p.region] += len;
       }
-    ordered_json regions = ordered_json::array();
-    for (std::size_t r = 0; r < names.size(); ++r)
-      regions.push_back({{"region", r},
-                         {"name", names[r]},
-                         {"paths", paths[r]},
-                         {"infill_paths", infill[r]},
-                         {"deposition_length_mm", r6(deposition_mm[r])},
-                         {"infill_length_mm", r6(infill_mm[r])}});
-    j["regions"] = regions;
-  }
+    }
+  ordered_json regions = ordered_json::array();
+  for (std::size_t r = 0; r < names.size(); ++r)
+    regions.push_back({{"region", r},
+                       {"name", names[r]},
+                       {"paths", paths[r]},
+                       {"infill_paths", infill[r]},
+                       {"deposition_length_mm", r6(deposition_mm[r])},
+                       {"infill_length_mm", r6(infill_mm[r])}});
+  return regions;
+}
 
-  // What the clipping parts removed from the build's layers (overlapping parts each count
-  // the area they share; the totals count it once).
-  if (in.clipping) {
-    ordered_json parts = ordered_json::array();
-    for (const ClippingPartReport& p : in.clipping->parts)
-      parts.push_back({{"part", p.name},
-                       {"area_removed_mm2", r6(p.area_removed_mm2)},
-                       {"volume_removed_mm3", r6(p.volume_removed_mm3)},
-                       {"layers_touched", p.layers_touched}});
-    j["clipping"] = {{"area_removed_mm2", r6(in.clipping->area_removed_mm2)},
-                     {"volume_removed_mm3", r6(in.clipping->volume_removed_mm3)},
-                     {"layers_emptied", in.clipping->layers_emptied},
-                     {"top_layers_removed", in.clipping->top_layers_removed},
-                     {"parts", parts}};
-  }
+/// What the clipping parts removed from the build's layers (overlapping parts each count the
+/// area they share; the totals count it once).
+ordered_json clipping_json(const ClippingReport& clipping) {
+  ordered_json parts = ordered_json::array();
+  for (const ClippingPartReport& p : clipping.parts)
+    parts.push_back({{"part", p.name},
+                     {"area_removed_mm2", r6(p.area_removed_mm2)},
+                     {"volume_removed_mm3", r6(p.volume_removed_mm3)},
+                     {"layers_touched", p.layers_touched}});
+  return {{"area_removed_mm2", r6(clipping.area_removed_mm2)},
+          {"volume_removed_mm3", r6(clipping.volume_removed_mm3)},
+          {"layers_emptied", clipping.layers_emptied},
+          {"top_layers_removed", clipping.top_layers_removed},
+          {"parts", parts}};
+}
 
-  // How each part a field reads was evaluated (no timings: the report is deterministic).
-  if (in.fields) {
-    ordered_json grids = ordered_json::array(), sections = ordered_json::array();
-    for (const fields::SdfBuildReport& g : in.fields->sdfs)
-      grids.push_back({{"part", g.mesh},
-                       {"voxel_mm", r6(g.voxel_mm)},
-                       {"exterior_band_mm", r6(g.exterior_band_mm)},
-                       {"interior_band_mm", r6(g.interior_band_mm)},
-                       {"active_voxels", g.active_voxels},
-                       {"sign", g.sign == fields::SignMethod::FloodFill ? "flood-fill" : "ray-vote"},
-                       {"distances", g.exact_distances ? "nearest-triangle" : "trilinear"}});
-    for (const fields::SectionReport& s : in.fields->sections)
-      sections.push_back({{"part", s.mesh}, {"layers", s.layers}, {"edges", s.edges}});
-    j["fields"] = {{"grids", grids}, {"exact_sections", sections}};
-  }
+/// How each part a field reads was evaluated (no timings: the report is deterministic).
+ordered_json fields_json(const fields::FieldSetReport& report) {
+  ordered_json grids = ordered_json::array(), sections = ordered_json::array();
+  for (const fields::SdfBuildReport& g : report.sdfs)
+    grids.push_back({{"part", g.mesh},
+                     {"voxel_mm", r6(g.voxel_mm)},
+                     {"exterior_band_mm", r6(g.exterior_band_mm)},
+                     {"interior_band_mm", r6(g.interior_band_mm)},
+                     {"active_voxels", g.active_voxels},
+                     {"sign", g.sign == fields::SignMethod::FloodFill ? "flood-fill" : "ray-vote"},
+                     {"distances", g.exact_distances ? "nearest-triangle" : "trilinear"}});
+  for (const fields::SectionReport& s : report.sections)
+    sections.push_back({{"part", s.mesh}, {"layers", s.layers}, {"edges", s.edges}});
+  return {{"grids", grids}, {"exact_sections", sections}};
+}
 
+void add_to_totals(const ChannelTally& t, ChannelTally& tot) {
+  tot.min = std::min(tot.min, t.min);
+  tot.max = std::max(tot.max, t.max);
+  tot.segments += t.segments;
+  tot.modulated_segments += t.modulated_segments;
+  tot.length += t.length;
+  tot.modulated_length += t.modulated_length;
+  for (const auto& [v, len] : t.length_by_value) tot.length_by_value[v] += len;
+}
+
+/// One entry per graded layer, each channel tallied; adds each tally to `totals`.
+ordered_json per_layer_json(const RunReportInput& in, const std::vector<int>& decimals,
+                            std::vector<ChannelTally>& totals) {
   const ChannelSchema& schema = in.graded.channels;
-  std::vector<int> decimals(schema.size(), 2);
-  for (std::size_t c = 0; c < schema.size(); ++c)
-    for (const auto& spec : in.job.channels)
-      if (spec.name == schema.names[c]) decimals[c] = decimals_for(spec.tolerance);
-
-  std::vector<ChannelTally> totals(schema.size());
   ordered_json layers = ordered_json::array();
   for (const LayerToolpaths& l : in.graded.layers) {
     ordered_json lj;
@@ -167,19 +154,18 @@ std::string run_report_json(const RunReportInput& in) {
       ChannelTally t;
       tally_layer(l, c, schema.nominal[c], decimals[c], t);
       ch[schema.names[c]] = tally_json(t);
-      ChannelTally& tot = totals[c];
-      tot.min = std::min(tot.min, t.min);
-      tot.max = std::max(tot.max, t.max);
-      tot.segments += t.segments;
-      tot.modulated_segments += t.modulated_segments;
-      tot.length += t.length;
-      tot.modulated_length += t.modulated_length;
-      for (const auto& [v, len] : t.length_by_value) tot.length_by_value[v] += len;
+      add_to_totals(t, totals[c]);
     }
     lj["channels"] = ch;
     layers.push_back(lj);
   }
+  return layers;
+}
 
+/// Per channel: the whole job's tally, how many layers modulate it, and the grader's figures.
+ordered_json channels_json(const RunReportInput& in, const std::vector<ChannelTally>& totals,
+                           const ordered_json& layers) {
+  const ChannelSchema& schema = in.graded.channels;
   ordered_json channels = ordered_json::object();
   for (std::size_t c = 0; c < schema.size(); ++c) {
     ordered_json cj = tally_json(totals[c]);
@@ -201,7 +187,40 @@ std::string run_report_json(const RunReportInput& in) {
     }
     channels[schema.names[c]] = cj;
   }
-  j["channels"] = channels;
+  return channels;
+}
+
+}  // namespace
+
+std::string run_report_json(const RunReportInput& in) {
+  ordered_json j;
+  j["generator"] = "vgrade";
+  j["job"] = in.job.name;
+  j["dialect"] = std::string(to_string(in.job.output.gcode.dialect));
+  j["layers"] = in.graded.layers.size();
+  j["segments_planned"] = in.planned.segment_count();
+  j["segments_graded"] = in.graded.segment_count();
+  j["deposition_length_mm"] = r6(in.graded.deposition_length_mm());
+  j["slice"] = {{"open_loops_closed", in.stack.report.open_loops_closed},
+                {"open_loops_dropped", in.stack.report.open_loops_dropped},
+                {"degenerate_faces", in.stack.report.degenerate_faces}};
+  j["plan"] = {{"outer_loops", in.plan.outer_loops},       {"inset_loops", in.plan.inset_loops},
+               {"thin_regions", in.plan.thin_regions},     {"skeleton_paths", in.plan.skeleton_paths},
+               {"skin_paths", in.plan.skin_paths},         {"infill_paths", in.plan.infill_paths},
+               {"travel_paths", in.plan.travel_paths},     {"skin_layers", in.plan.skin_layers},
+               {"dropped_paths", in.plan.dropped_paths}};
+  j["regions"] = regions_json(in);
+  if (in.clipping) j["clipping"] = clipping_json(*in.clipping);
+  if (in.fields) j["fields"] = fields_json(*in.fields);
+
+  const ChannelSchema& schema = in.graded.channels;
+  std::vector<int> decimals(schema.size(), 2);
+  for (std::size_t c = 0; c < schema.size(); ++c)
+    for (const auto& spec : in.job.channels)
+      if (spec.name == schema.names[c]) decimals[c] = decimals_for(spec.tolerance);
+  std::vector<ChannelTally> totals(schema.size());
+  const ordered_json layers = per_layer_json(in, decimals, totals);
+  j["channels"] = channels_json(in, totals, layers);
   j["per_layer"] = layers;
   j["warnings"] = in.warnings;
   return j.dump(2) + "\n";
