@@ -182,6 +182,102 @@ std::vector<Polyline> raster(const ExPolygons& area, double spacing, double angl
   return lines;
 }
 
+/// The island not yet `done` with a loop, bead or infill vertex nearest `position`.
+std::size_t nearest_island(const std::vector<IslandGeometry>& islands,
+                           const std::vector<bool>& done, Vec2 position) {
+  std::size_t next = islands.size();
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < islands.size(); ++i) {
+    if (done[i]) continue;
+    const IslandGeometry& ig = islands[i];
+    auto consider = [&](std::span<const Vec2> pts) {
+      for (const Vec2& p : pts) {
+        const double d = length(p - position);
+        if (d < best) {
+          best = d;
+          next = i;
+        }
+      }
+    };
+    for (const PerimeterLoop& l : ig.perimeters.loops)
+      if (l.level == 0 && !l.hole) consider(l.ring);
+    for (const SkeletonBead& b : ig.beads) consider(b.points);
+    for (const ExPolygon& p : ig.perimeters.infill_area) consider(p.contour);
+    if (next == islands.size()) next = i;
+  }
+  return next;
+}
+
+/// An island's perimeters by level (insets from the innermost out, the outer loop first or
+/// last), then its skeleton beads.
+void emit_walls(const IslandGeometry& ig, const RegionSettings& s, LayerEmitter& em,
+                PlanReport& report) {
+  std::vector<int> levels;
+  for (int lv = std::max(s.perimeters, 0) - 1; lv >= 1; --lv) levels.push_back(lv);
+  if (s.outer_perimeter_first) levels.insert(levels.begin(), 0); else levels.push_back(0);
+  for (int lv : levels) {
+    std::vector<OrderablePath> group;
+    for (const PerimeterLoop& l : ig.perimeters.loops)
+      if (l.level == lv) group.push_back({l.ring, {}, true});
+    const std::size_t n = group.size();
+    em.emit_group(std::move(group), lv == 0 ? PathKind::OuterPerimeter : PathKind::Inset,
+                  lv == 0 ? s.outer_perimeter_speed_mm_s : s.perimeter_speed_mm_s);
+    (lv == 0 ? report.outer_loops : report.inset_loops) += n;
+  }
+  if (!ig.perimeters.thin_area.empty()) report.thin_regions += ig.perimeters.thin_area.size();
+
+  std::vector<OrderablePath> beads;
+  for (const SkeletonBead& b : ig.beads) beads.push_back({b.points, b.width_mm, b.closed});
+  report.skeleton_paths += beads.size();
+  em.emit_group(std::move(beads), PathKind::Skeleton, s.perimeter_speed_mm_s);
+}
+
+/// Skin where a neighbour within the solid-layer count has no material: the infill area minus
+/// what every such neighbour's whole cross-section covers (not their inset infill areas, or a
+/// sloped wall leaves a strip of skin along every perimeter). No covers at all: no solid layers
+/// asked for; no cover for this layer: it is within them of an end.
+ExPolygons skin_area(const ExPolygons& infill, const std::vector<std::optional<ExPolygons>>& covers,
+                     std::size_t li, const RegionSettings& s) {
+  ExPolygons skin = covers.empty() ? ExPolygons{}
+                    : covers[li]   ? difference_ex(infill, *covers[li])
+                                   : infill;
+  // Skin narrower than a bead cannot be rastered and is carried by the perimeters next to it
+  // (a morphological opening by half a bead, clipped back to the infill area).
+  if (!skin.empty()) {
+    OffsetOptions round;
+    round.join = JoinStyle::Round;
+    skin = intersection_ex(
+        offset_ex(offset_ex(skin, -0.5 * s.bead_width_mm, round), 0.5 * s.bead_width_mm, round),
+        infill);
+  }
+  std::erase_if(skin, [&](const ExPolygon& p) { return area(p) < s.min_area_mm2; });
+  return skin;
+}
+
+/// Skin (`piece_skin`, rastered solid at `skin_angle`) and sparse infill (the rest of `piece`,
+/// at `density` and `sparse_angle`) of one piece of an island's infill area. Returns whether it
+/// laid skin.
+bool fill_infill_piece(const ExPolygons& piece, const ExPolygons& piece_skin, double density,
+                       double sparse_angle, double skin_angle, const RegionSettings& s,
+                       LayerEmitter& em, PlanReport& report) {
+  const bool grid = s.infill_pattern == InfillPattern::Grid;
+  const ExPolygons sparse = piece_skin.empty() ? piece : difference_ex(piece, piece_skin);
+  if (!piece_skin.empty()) {
+    auto paths = as_open(raster(piece_skin, s.bead_width_mm, skin_angle, false, s),
+                         s.min_path_length_mm, report.dropped_paths);
+    report.skin_paths += paths.size();
+    em.emit_group(std::move(paths), PathKind::Skin, s.skin_speed_mm_s);
+  }
+  if (density > 0.0 && !sparse.empty()) {
+    const double spacing = infill_spacing_mm(s.bead_width_mm, density, grid);
+    auto paths = as_open(raster(sparse, spacing, sparse_angle, grid, s), s.min_path_length_mm,
+                         report.dropped_paths);
+    report.infill_paths += paths.size();
+    em.emit_group(std::move(paths), PathKind::Infill, s.infill_speed_mm_s);
+  }
+  return !piece_skin.empty();
+}
+
 void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeometry>& geometry,
                 const std::vector<std::optional<ExPolygons>>& covers,  // empty: no skins
                 const RegionSettings& s, std::span<const SettingsRegion> regions,
@@ -197,97 +293,26 @@ void plan_layer(const Layer& layer, std::size_t li, const std::vector<LayerGeome
   const bool odd = (layer.index % 2) != 0;
   const double skin_angle = s.infill_angle_deg + (odd ? 90.0 : 0.0);
   const double infill_angle = s.infill_angle_deg + (s.alternate_angle && odd ? 90.0 : 0.0);
-  const bool grid = s.infill_pattern == InfillPattern::Grid;
 
   LayerEmitter em{out, s, nominal, options.travel, report, start, false};
   if (layer.index == 0) em.first_layer_speed_mm_s = s.first_layer_speed_mm_s;
   std::vector<bool> done(g.islands.size(), false);
   bool any_skin = false;
   for (std::size_t step = 0; step < g.islands.size(); ++step) {
-    // Next island: the one with a loop, bead or infill vertex nearest the current position.
-    std::size_t next = g.islands.size();
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < g.islands.size(); ++i) {
-      if (done[i]) continue;
-      const IslandGeometry& ig = g.islands[i];
-      auto consider = [&](std::span<const Vec2> pts) {
-        for (const Vec2& p : pts) {
-          const double d = length(p - em.position);
-          if (d < best) {
-            best = d;
-            next = i;
-          }
-        }
-      };
-      for (const PerimeterLoop& l : ig.perimeters.loops)
-        if (l.level == 0 && !l.hole) consider(l.ring);
-      for (const SkeletonBead& b : ig.beads) consider(b.points);
-      for (const ExPolygon& p : ig.perimeters.infill_area) consider(p.contour);
-      if (next == g.islands.size()) next = i;
-    }
+    const std::size_t next = nearest_island(g.islands, done, em.position);
     done[next] = true;
     const IslandGeometry& ig = g.islands[next];
-
-    // Perimeters by level: insets from the innermost out, the outer loop first or last.
-    std::vector<int> levels;
-    for (int lv = std::max(s.perimeters, 0) - 1; lv >= 1; --lv) levels.push_back(lv);
-    if (s.outer_perimeter_first) levels.insert(levels.begin(), 0); else levels.push_back(0);
-    for (int lv : levels) {
-      std::vector<OrderablePath> group;
-      for (const PerimeterLoop& l : ig.perimeters.loops)
-        if (l.level == lv) group.push_back({l.ring, {}, true});
-      const std::size_t n = group.size();
-      em.emit_group(std::move(group), lv == 0 ? PathKind::OuterPerimeter : PathKind::Inset,
-                    lv == 0 ? s.outer_perimeter_speed_mm_s : s.perimeter_speed_mm_s);
-      (lv == 0 ? report.outer_loops : report.inset_loops) += n;
-    }
-    if (!ig.perimeters.thin_area.empty()) report.thin_regions += ig.perimeters.thin_area.size();
-
-    std::vector<OrderablePath> beads;
-    for (const SkeletonBead& b : ig.beads) beads.push_back({b.points, b.width_mm, b.closed});
-    report.skeleton_paths += beads.size();
-    em.emit_group(std::move(beads), PathKind::Skeleton, s.perimeter_speed_mm_s);
+    emit_walls(ig, s, em, report);
 
     const ExPolygons& infill = ig.perimeters.infill_area;
     if (infill.empty()) continue;
-    // Skin where a neighbour within the solid-layer count has no material: the infill area
-    // minus what every such neighbour's whole cross-section covers (not their inset infill
-    // areas, or a sloped wall leaves a strip of skin along every perimeter). No covers at all:
-    // no solid layers asked for; no cover for this layer: it is within them of an end.
-    ExPolygons skin = covers.empty() ? ExPolygons{}
-                      : covers[li]   ? difference_ex(infill, *covers[li])
-                                     : infill;
-    // Skin narrower than a bead cannot be rastered and is carried by the perimeters next to it
-    // (a morphological opening by half a bead, clipped back to the infill area).
-    if (!skin.empty()) {
-      OffsetOptions round;
-      round.join = JoinStyle::Round;
-      skin = intersection_ex(
-          offset_ex(offset_ex(skin, -0.5 * s.bead_width_mm, round), 0.5 * s.bead_width_mm, round),
-          infill);
-    }
-    std::erase_if(skin, [&](const ExPolygon& p) { return area(p) < s.min_area_mm2; });
+    const ExPolygons skin = skin_area(infill, covers, li, s);
 
-    // Skin and sparse infill of one piece of the infill area, with a density and angle.
-    auto fill_piece = [&](const ExPolygons& piece, const ExPolygons& piece_skin, double density,
-                          double sparse_angle) {
-      const ExPolygons sparse = piece_skin.empty() ? piece : difference_ex(piece, piece_skin);
-      if (!piece_skin.empty()) {
-        any_skin = true;
-        auto paths = as_open(raster(piece_skin, s.bead_width_mm, skin_angle, false, s),
-                             s.min_path_length_mm, report.dropped_paths);
-        report.skin_paths += paths.size();
-        em.emit_group(std::move(paths), PathKind::Skin, s.skin_speed_mm_s);
-      }
-      if (density > 0.0 && !sparse.empty()) {
-        const double spacing = infill_spacing_mm(s.bead_width_mm, density, grid);
-        auto paths = as_open(raster(sparse, spacing, sparse_angle, grid, s), s.min_path_length_mm,
-                             report.dropped_paths);
-        report.infill_paths += paths.size();
-        em.emit_group(std::move(paths), PathKind::Infill, s.infill_speed_mm_s);
-      }
+    const auto fill_piece = [&](const ExPolygons& piece, const ExPolygons& piece_skin,
+                                double density, double sparse_angle) {
+      any_skin |= fill_infill_piece(piece, piece_skin, density, sparse_angle, skin_angle, s, em,
+                                    report);
     };
-
     const InfillSplit split = regions.empty()
                                   ? InfillSplit{}
                                   : split_infill_area(infill, regions, li, s.min_area_mm2);

@@ -301,19 +301,70 @@ BatchResult run_batch(const Sweep& sweep, const BatchOptions& options) {
   return result;
 }
 
-MergeResult merge_shard_manifests(const fs::path& output_dir) {
-  MergeResult mr;
+namespace {
+
+const std::regex& shard_manifest_name() {
   static const std::regex re("^manifest\\.shard-([0-9]+)-of-([0-9]+)\\.json$");
+  return re;
+}
+
+/// The folder's manifest.shard-I-of-N.json files, sorted; at least one.
+std::vector<fs::path> list_shard_manifests(const fs::path& output_dir) {
+  std::vector<fs::path> files;
   std::error_code ec;
   for (auto it = fs::directory_iterator(output_dir, ec); !ec && it != fs::end(it);
        it.increment(ec)) {
     const std::string name = it->path().filename().string();
-    if (std::regex_match(name, re)) mr.shard_files.push_back(it->path());
+    if (std::regex_match(name, shard_manifest_name())) files.push_back(it->path());
   }
   if (ec) throw InputError(output_dir.string(), "", "cannot list the folder: " + ec.message());
-  std::sort(mr.shard_files.begin(), mr.shard_files.end());
-  if (mr.shard_files.empty())
+  std::sort(files.begin(), files.end());
+  if (files.empty())
     throw InputError(output_dir.string(), "", "no manifest.shard-I-of-N.json files to merge");
+  return files;
+}
+
+/// The merged manifest: the shards' variants in index order (missing ones listed) and a
+/// summary of their statuses. Fills mr.missing, merged and failed.
+Json merged_manifest(const Json& first,
+                     const std::map<std::size_t, std::pair<Json, fs::path>>& by_index,
+                     MergeResult& mr) {
+  Json vs = Json::array();
+  std::size_t ok = 0, failed = 0, skipped = 0;
+  for (std::size_t i = 0; i < mr.total; ++i) {
+    auto it = by_index.find(i);
+    if (it == by_index.end()) {
+      mr.missing.push_back(i);
+      continue;
+    }
+    const std::string status = it->second.first.at("status").get<std::string>();
+    ok += status == "ok";
+    failed += status == "failed";
+    skipped += status == "skipped";
+    vs.push_back(it->second.first);
+  }
+  mr.merged = by_index.size();
+  mr.failed = failed;
+  Json out;
+  out["version"] = 1;
+  out["sweep"] = first.at("sweep");
+  out["base_job"] = first.at("base_job");
+  out["variants_total"] = mr.total;
+  out["shard"] = {{"index", 0}, {"count", 1}};
+  out["merged_from"] = Json::array();
+  for (const fs::path& f : mr.shard_files) out["merged_from"].push_back(f.filename().string());
+  out["summary"] = {{"ok", ok}, {"failed", failed}, {"skipped", skipped}};
+  out["missing"] = mr.missing;
+  out["variants"] = std::move(vs);
+  return out;
+}
+
+}  // namespace
+
+MergeResult merge_shard_manifests(const fs::path& output_dir) {
+  MergeResult mr;
+  const std::regex& re = shard_manifest_name();
+  mr.shard_files = list_shard_manifests(output_dir);
 
   std::map<std::size_t, std::pair<Json, fs::path>> by_index;
   Json first;
@@ -361,33 +412,7 @@ MergeResult merge_shard_manifests(const fs::path& output_dir) {
       throw InputError(f.string(), "", std::string("not a batch shard manifest: ") + e.what());
     }
   }
-  Json vs = Json::array();
-  std::size_t ok = 0, failed = 0, skipped = 0;
-  for (std::size_t i = 0; i < mr.total; ++i) {
-    auto it = by_index.find(i);
-    if (it == by_index.end()) {
-      mr.missing.push_back(i);
-      continue;
-    }
-    const std::string status = it->second.first.at("status").get<std::string>();
-    ok += status == "ok";
-    failed += status == "failed";
-    skipped += status == "skipped";
-    vs.push_back(it->second.first);
-  }
-  mr.merged = by_index.size();
-  mr.failed = failed;
-  Json out;
-  out["version"] = 1;
-  out["sweep"] = first.at("sweep");
-  out["base_job"] = first.at("base_job");
-  out["variants_total"] = mr.total;
-  out["shard"] = {{"index", 0}, {"count", 1}};
-  out["merged_from"] = Json::array();
-  for (const fs::path& f : mr.shard_files) out["merged_from"].push_back(f.filename().string());
-  out["summary"] = {{"ok", ok}, {"failed", failed}, {"skipped", skipped}};
-  out["missing"] = mr.missing;
-  out["variants"] = std::move(vs);
+  const Json out = merged_manifest(first, by_index, mr);
   mr.manifest = output_dir / "manifest.json";
   write_file_atomically(mr.manifest, out.dump(2) + "\n");
   return mr;
