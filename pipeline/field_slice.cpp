@@ -66,13 +66,11 @@ SlicePlane parse_slice_plane(const std::string& text) {
   return plane;
 }
 
-FieldSlice slice_fields(const Job& job, const FieldSliceOptions& options) {
-  const double pixel = options.resolution_mm > 0 ? options.resolution_mm : job.sdf.finest_voxel_mm();
-  if (!(pixel > 0) || !std::isfinite(pixel))
-    throw InputError("--resolution", "", "must be a positive number of millimetres");
-  BuiltFields built = build_all_fields(job, options.progress);
-  const BBox3 box = built.parts[built.build_index].mesh.bbox();
+namespace {
 
+/// The picture's frame around the build part's box (plus the margin) on the plane: axes,
+/// origin (top left) and size in pixels, no values. Too many pixels is an input error.
+FieldSlice framed_slice(const BBox3& box, const FieldSliceOptions& options, double pixel) {
   FieldSlice s;
   s.pixel_mm = pixel;
   const int axis = options.plane.axis;
@@ -104,6 +102,21 @@ FieldSlice slice_fields(const Job& job, const FieldSliceOptions& options) {
   Vec3 normal{};
   (axis == 0 ? normal.x : axis == 1 ? normal.y : normal.z) = 1.0;
   s.origin = s.u_axis * lo_u + s.v_axis * hi_v + normal * options.plane.value_mm;
+
+  return s;
+}
+
+}  // namespace
+
+FieldSlice slice_fields(const Job& job, const FieldSliceOptions& options) {
+  const double pixel = options.resolution_mm > 0 ? options.resolution_mm : job.sdf.finest_voxel_mm();
+  if (!(pixel > 0) || !std::isfinite(pixel))
+    throw InputError("--resolution", "", "must be a positive number of millimetres");
+  BuiltFields built = build_all_fields(job, options.progress);
+  const BBox3 box = built.parts[built.build_index].mesh.bbox();
+
+  FieldSlice s = framed_slice(box, options, pixel);
+  const std::size_t pixels = static_cast<std::size_t>(s.width) * s.height;
 
   // Layer index of each row (formulas may use `layer`), from the build part's layer plan.
   LayerPlanOptions lp;
