@@ -30,6 +30,7 @@ enum class Param : std::uint8_t {
   CloseGap,          ///< engine SliceOptions::close_gap_mm
   VoxelSize,         ///< fields SdfSettings::voxel_mm
   PartVoxelSize,     ///< fields SdfSettings::mesh_voxel_mm[subject]
+  Dialect,           ///< io GcodeOptions::dialect
 };
 
 /// The parameter's stable id as the library spells it ("layer_height_mm").
@@ -41,6 +42,7 @@ inline const char* param_id(Param p) {
     case Param::CloseGap: return "close_gap_mm";
     case Param::VoxelSize: return "voxel_mm";
     case Param::PartVoxelSize: return "mesh_voxel_mm";
+    case Param::Dialect: return "dialect";
     case Param::None: break;
   }
   return "";

@@ -16,8 +16,9 @@ std::string_view to_string(GcodeDialect dialect) {
 GcodeDialect parse_gcode_dialect(std::string_view name) {
   for (GcodeDialect d : {GcodeDialect::DedEsp, GcodeDialect::LaserPower, GcodeDialect::Marlin})
     if (name == to_string(d)) return d;
-  throw InputError("--syntax", std::string(name),
-                   "unknown G-code dialect (expected ded-esp, laser-power or marlin)");
+  throw InputError(Param::Dialect, "",
+                   "'" + std::string(name) +
+                       "' is an unknown G-code dialect (expected ded-esp, laser-power or marlin)");
 }
 
 std::string_view to_string(GcodeTypeNames names) {

@@ -56,8 +56,9 @@ Writer::Writer(const Toolpaths& tp, const GcodeOptions& opt, std::ostream& os)
     if (c < 0) {
       if (w.required)
         throw InputError(
-            "--syntax", std::string(to_string(opt.dialect)),
-            "dialect needs channel '" + w.channel + "', which the toolpaths do not have");
+            Param::Dialect, "",
+            std::string(to_string(opt.dialect)) + " needs channel '" + w.channel +
+                "', which the toolpaths do not have");
       continue;
     }
     ResolvedWord r;
@@ -121,9 +122,9 @@ void Writer::check_layer(const LayerToolpaths& layer) const {
   if (!std::isfinite(layer.z_mm))
     throw InternalError("write_gcode: non-finite z in layer " + std::to_string(layer.index));
   if (rules_.extrusion && !(layer.height_mm > 0.0) && !layer.paths.empty())
-    throw InputError(
-        "--syntax", "marlin",
-        "layer " + std::to_string(layer.index) + " has no height; E cannot be computed");
+    throw InputError(Param::Dialect, "",
+                     "marlin: layer " + std::to_string(layer.index) +
+                         " has no height; E cannot be computed");
 }
 
 }  // namespace gcode_detail

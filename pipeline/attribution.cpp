@@ -14,6 +14,7 @@ void rethrow_attributed(const io::Job& job, const std::string& fallback_field,
     case Param::SlicingDirection:
       throw InputError(src, "process.slicing_direction", e.message());
     case Param::VoxelSize: throw InputError(src, "fields.voxel_mm", e.message());
+    case Param::Dialect: throw InputError(src, "output.dialect", e.message());
     case Param::PartVoxelSize: {
       const int i = job.find_part(e.subject());
       throw InputError(src, i < 0 ? "parts" : part_field(static_cast<std::size_t>(i), "voxel_mm"),

@@ -180,7 +180,8 @@ io::Job slice_job(const SliceCommandOptions& options, const SliceSettings& setti
   static const std::pair<const char*, const char*> kFlags[] = {
       {"process.layer_height_mm", "--layer-height"},
       {"process.first_layer_height_mm", "--first-layer-height"},
-      {"process.slicing_direction", "--direction"}};
+      {"process.slicing_direction", "--direction"},
+      {"output.dialect", "--syntax"}};
   for (const auto& [key, flag] : kFlags)
     if (e.field() == key) throw InputError("", flag, e.message());
   throw InputError("", "", e.message());  // the mesh: the message names its file

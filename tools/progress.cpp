@@ -64,6 +64,7 @@ std::string as_typed(const InputError& e) {
     case Param::FirstLayerHeight: flag = "--first-layer-height"; break;
     case Param::SlicingDirection: flag = "--direction"; break;
     case Param::CloseGap: flag = "--close-gap"; break;
+    case Param::Dialect: flag = "--syntax"; break;
     case Param::VoxelSize:
     case Param::PartVoxelSize:
     case Param::None: break;

@@ -185,7 +185,7 @@ TEST_CASE("dialect and type-name parsing", "[io][gcode]") {
     io::parse_gcode_dialect("reprap");
     FAIL("no exception");
   } catch (const InputError& e) {
-    CHECK(e.source() == "--syntax");
+    CHECK(e.param() == Param::Dialect);
     CHECK(std::string(e.what()).find("reprap") != std::string::npos);
   }
   CHECK(io::parse_gcode_type_names("cura") == io::GcodeTypeNames::Cura);
