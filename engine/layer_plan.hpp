@@ -20,17 +20,16 @@ struct LayerPlanOptions {
   std::size_t max_layers = 1'000'000;           ///< guards against absurd heights
 };
 
-/// Throws InputError (source "", field "--layer-height" or "--first-layer-height") when a height
-/// is not a positive finite number.
+/// Throws InputError (Param::LayerHeight or Param::FirstLayerHeight) when a height is not a
+/// positive finite number.
 void validate(const LayerPlanOptions& options);
 
 /// Layers covering [z_min_mm, z_max_mm] (slicing-frame z, mm), bottom to top, polygons empty.
 /// Layer 0 spans [z_min, z_min + first]; layer i > 0 spans [z_min + first + (i-1)·h, ... + h].
 /// The count is the smallest whose top reaches z_max − kLayerSliverMm, so float noise in a mesh
 /// (Benchy's z_min is −8e-8 mm) does not add a near-empty layer; a flat or empty extent gives
-/// no layers. Each
-/// layer's z_slice is its mid-height. Validates `options`; throws InputError (field
-/// "--layer-height") when more than max_layers would be needed.
+/// no layers. Each layer's z_slice is its mid-height. Validates `options`; throws InputError
+/// (Param::LayerHeight) when more than max_layers would be needed.
 std::vector<Layer> plan_layers(double z_min_mm, double z_max_mm, const LayerPlanOptions& options);
 
 }  // namespace vgrade

@@ -41,8 +41,9 @@ struct SliceOptions {
   ExecutionPolicy policy = ExecutionPolicy::Par;  ///< Seq for a single-threaded baseline
 };
 
-/// Throws InputError for non-positive heights ("--layer-height", "--first-layer-height"), a
-/// zero or non-finite direction ("--direction") or a negative or non-finite gap ("--close-gap").
+/// Throws InputError for non-positive heights (Param::LayerHeight, FirstLayerHeight), a zero or
+/// non-finite direction (Param::SlicingDirection) or a negative or non-finite gap
+/// (Param::CloseGap); the caller names the key or flag.
 void validate(const SliceOptions& options);
 
 /// The rotation machine frame → slicing frame that maps `direction` (any non-zero vector) onto
