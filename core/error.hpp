@@ -31,6 +31,7 @@ enum class Param : std::uint8_t {
   VoxelSize,         ///< fields SdfSettings::voxel_mm
   PartVoxelSize,     ///< fields SdfSettings::mesh_voxel_mm[subject]
   Dialect,           ///< io GcodeOptions::dialect
+  SliceResolution,   ///< pipeline FieldSliceOptions::resolution_mm
 };
 
 /// The parameter's stable id as the library spells it ("layer_height_mm").
@@ -43,6 +44,7 @@ inline const char* param_id(Param p) {
     case Param::VoxelSize: return "voxel_mm";
     case Param::PartVoxelSize: return "mesh_voxel_mm";
     case Param::Dialect: return "dialect";
+    case Param::SliceResolution: return "resolution_mm";
     case Param::None: break;
   }
   return "";

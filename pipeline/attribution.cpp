@@ -20,6 +20,8 @@ void rethrow_attributed(const io::Job& job, const std::string& fallback_field,
       throw InputError(src, i < 0 ? "parts" : part_field(static_cast<std::size_t>(i), "voxel_mm"),
                        e.message());
     }
+    case Param::SliceResolution:  // a field slice's own option, not a job key
+      throw e;
     case Param::CloseGap:  // not a job key: the job's slicing uses the default
       throw InternalError("slicing gap closing: " + e.message());
     case Param::None: break;

@@ -34,10 +34,10 @@ struct BuiltFields {
 };
 
 /// Every part gets a distance grid: referenced ones from the field set, the rest built here.
-BuiltFields build_all_fields(const Job& job, const ProgressFn& progress) {
+BuiltFields build_all_fields(const Job& job, std::vector<PlacedPart> parts,
+                             const ProgressFn& progress) {
   BuiltFields b;
-  std::vector<std::string> warnings;
-  b.parts = load_and_place_parts(job, &warnings);
+  b.parts = std::move(parts);
   b.build_index = static_cast<std::size_t>(job.find_part(job.build_part().name));
   // The fields stage of a run, on distance grids only (a slice plane is not a layer plane, so
   // there are no exact sections to evaluate).
@@ -89,16 +89,19 @@ FieldSlice framed_slice(const BBox3& box, const FieldSliceOptions& options, doub
   const double hi_u = dot(box.max, s.u_axis) + options.margin_mm;
   const double lo_v = dot(box.min, s.v_axis) - options.margin_mm;
   const double hi_v = dot(box.max, s.v_axis) + options.margin_mm;
-  s.width = std::max(1, static_cast<int>(std::ceil((hi_u - lo_u) / pixel)));
-  s.height = std::max(1, static_cast<int>(std::ceil((hi_v - lo_v) / pixel)));
-  const std::size_t pixels = static_cast<std::size_t>(s.width) * s.height;
-  if (pixels > options.max_pixels) {
-    const double fits = pixel * std::sqrt(static_cast<double>(pixels) / options.max_pixels);
-    throw InputError("--resolution", "",
-                     std::to_string(s.width) + " x " + std::to_string(s.height) +
-                         " pixels is too many; use --resolution " + format_fixed(fits * 1.01, 3) +
-                         " or coarser");
+  // Counted in double first: a tiny pixel gives counts far past int (the cast was undefined
+  // and wrapped to a 1 x 1 picture).
+  const double w = std::max(1.0, std::ceil((hi_u - lo_u) / pixel));
+  const double h = std::max(1.0, std::ceil((hi_v - lo_v) / pixel));
+  if (!(w * h <= static_cast<double>(options.max_pixels))) {
+    const double fits = pixel * std::sqrt(w * h / static_cast<double>(options.max_pixels));
+    throw InputError(Param::SliceResolution, "",
+                     format_g(w) + " x " + format_g(h) + " pixels is too many (limit " +
+                         std::to_string(options.max_pixels) + "); use a resolution of " +
+                         format_fixed(fits * 1.01, 3) + " mm or coarser");
   }
+  s.width = static_cast<int>(w);
+  s.height = static_cast<int>(h);
   Vec3 normal{};
   (axis == 0 ? normal.x : axis == 1 ? normal.y : normal.z) = 1.0;
   s.origin = s.u_axis * lo_u + s.v_axis * hi_v + normal * options.plane.value_mm;
@@ -109,13 +112,18 @@ FieldSlice framed_slice(const BBox3& box, const FieldSliceOptions& options, doub
 }  // namespace
 
 FieldSlice slice_fields(const Job& job, const FieldSliceOptions& options) {
-  const double pixel = options.resolution_mm > 0 ? options.resolution_mm : job.sdf.finest_voxel_mm();
+  // 0 means the finest voxel size; anything else must be a positive finite length.
+  const double pixel =
+      options.resolution_mm == 0.0 ? job.sdf.finest_voxel_mm() : options.resolution_mm;
   if (!(pixel > 0) || !std::isfinite(pixel))
-    throw InputError("--resolution", "", "must be a positive number of millimetres");
-  BuiltFields built = build_all_fields(job, options.progress);
-  const BBox3 box = built.parts[built.build_index].mesh.bbox();
-
+    throw InputError(Param::SliceResolution, "",
+                     "must be a positive number of millimetres, got " + format_g(pixel));
+  // The picture's frame (and its pixel limit) from the placed parts, before any grid is built.
+  std::vector<PlacedPart> parts = load_and_place_parts(job, nullptr);
+  const auto build = static_cast<std::size_t>(job.find_part(job.build_part().name));
+  const BBox3 box = parts[build].mesh.bbox();
   FieldSlice s = framed_slice(box, options, pixel);
+  BuiltFields built = build_all_fields(job, std::move(parts), options.progress);
   const std::size_t pixels = static_cast<std::size_t>(s.width) * s.height;
 
   // Layer index of each row (formulas may use `layer`), from the build part's layer plan.
@@ -194,7 +202,7 @@ void write_field_slice_png(const FieldSlice& slice, const std::filesystem::path&
 
 void write_job_grids_vdb(const Job& job, const std::filesystem::path& path,
                          const ProgressFn& progress) {
-  BuiltFields built = build_all_fields(job, progress);
+  BuiltFields built = build_all_fields(job, load_and_place_parts(job, nullptr), progress);
   openvdb::GridPtrVec grids;
   for (const PlacedPart& p : built.parts) {
     const auto it = built.extra.find(p.name);

@@ -65,6 +65,7 @@ std::string as_typed(const InputError& e) {
     case Param::SlicingDirection: flag = "--direction"; break;
     case Param::CloseGap: flag = "--close-gap"; break;
     case Param::Dialect: flag = "--syntax"; break;
+    case Param::SliceResolution: flag = "--resolution"; break;
     case Param::VoxelSize:
     case Param::PartVoxelSize:
     case Param::None: break;

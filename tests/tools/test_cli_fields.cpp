@@ -64,3 +64,24 @@ TEST_CASE("a volume field reads the grids vgrade fields slice --vdb wrote", "[to
   CHECK(graded > 100);
   fs::remove_all(dir);
 }
+
+TEST_CASE("fields slice refuses a resolution it cannot honour, before building anything",
+          "[tools][cli][fields]") {
+  const fs::path dir = test::scratch_dir("cli-fields-resolution");
+  const std::string job = test::quoted(test::source_path("examples/graded-power/job.json"));
+  // 1e-9 mm once skipped the pixel limit through an undefined float-to-int cast and wrote a
+  // 1 x 1 EXR; nan and negative values were ignored (the voxel size was used instead).
+  for (const std::string& bad : {"1e-9", "nan", "-1", "inf"}) {
+    INFO(bad);
+    const auto r = test::run_vgrade("fields slice " + job + " --plane z=10 --resolution " + bad +
+                                    " -o " + test::quoted(dir / "s.exr"));
+    INFO(r.output);
+    CHECK(r.exit_code == 2);
+    CHECK(r.output.find("--resolution") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "s.exr"));
+  }
+  const auto tiny = test::run_vgrade("fields slice " + job + " --plane z=10 --resolution 1e-9 -o " +
+                                     test::quoted(dir / "s.exr"));
+  CHECK(tiny.output.find("too many") != std::string::npos);
+  fs::remove_all(dir);
+}
