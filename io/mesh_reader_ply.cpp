@@ -174,11 +174,14 @@ PlyHeader parse_ply_header(const std::string& file, std::string_view data) {
     if (key.empty() || key == "comment" || key == "obj_info") continue;
     if (key == "format") {
       const std::string_view kind = line.token();
+      // PLY has one version, 1.0. Any other number once reached OpenMesh, whose reader looped
+      // forever on "format ascii 1e39" (found by fuzz_mesh_ply).
+      const std::string_view version = line.token();
       if (have_format || (kind != "ascii" && kind != "binary_little_endian" &&
                           kind != "binary_big_endian") ||
-          !is_whole_number(line.token()) || !line.token().empty())
+          (version != "1.0" && version != "1") || !line.token().empty())
         throw bad_line(line_number, "expected one 'format ascii|binary_little_endian|"
-                                    "binary_big_endian <version>' line");
+                                    "binary_big_endian 1.0' line");
       have_format = true;
       header.ascii = kind == "ascii";
     } else if (key == "property") {

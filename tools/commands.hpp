@@ -29,12 +29,12 @@ void add_settings_command(CLI::App& app, Context& ctx);
 
 
 /// A progress display on stderr: active when stderr is a terminal or `force` is set. It
-/// cancels the work it watches (Cancelled, exit 130, nothing written) after SIGINT or SIGTERM
-/// once cancel_on_interrupt() has run.
+/// cancels the work it watches (Cancelled, exit 130, nothing written) after SIGINT once
+/// cancel_on_interrupt() has run.
 ProgressFn terminal_progress(bool force = false);
 
-/// From now on SIGINT and SIGTERM cancel the running command cleanly (a second one ends the
-/// process at once).
+/// From now on SIGINT (Ctrl-C) cancels the running command cleanly at its next progress step
+/// (a second one ends the process at once). SIGTERM keeps ending it at once.
 void cancel_on_interrupt();
 
 /// The error as the user typed it: a library parameter that no job key names (it reached the

@@ -20,8 +20,9 @@ extern "C" void on_interrupt(int sig) {
 }  // namespace
 
 void cancel_on_interrupt() {
+  // Only Ctrl-C: SIGTERM (timeout, a batch scheduler) must end the process even where no
+  // progress step is reached (a mesh reader's loop); outputs are atomic either way.
   std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
 }
 
 ProgressFn terminal_progress(bool force) {
