@@ -156,6 +156,9 @@ void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& 
   if (ec)
     throw InputError(options.output_dir.string(), "", "cannot create the output folder: " +
                                                           ec.message());
+  // Temporaries a killed run left (their writer is gone) are removed, not kept for ever.
+  remove_stale_temporaries(options.output_dir);
+  remove_stale_temporaries(options.output_dir / "previews");
   for (const auto& [rel, bytes] : files) {
     const auto path = options.output_dir / rel;
     write_file_atomically(path, bytes);

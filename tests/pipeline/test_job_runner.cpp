@@ -1,6 +1,8 @@
 // End-to-end checks of a job: the field-based emboss splits against an exact polygon oracle,
 // the ORNL output format, determinism and no partial output.
 #include <catch2/catch.hpp>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -256,6 +258,32 @@ TEST_CASE("a cancelled run is Cancelled, not bad input, at every stage, and writ
     CHECK_FALSE(std::filesystem::exists(options.output_dir));
     std::filesystem::remove_all(dir);
   }
+}
+
+TEST_CASE("a run removes the temporaries a killed run left, and keeps a live writer's",
+          "[pipeline][run]") {
+  const io::Job job = io::load_job(test::source_path("examples/graded-power/job.json"));
+  const auto dir = test::scratch_dir("run-stale-temporaries");
+  // A writer that is gone: a child process that has exited.
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  REQUIRE(child > 0);
+  ::waitpid(child, nullptr, 0);
+  const std::string dead = std::to_string(child);
+  std::filesystem::create_directories(dir / "previews");
+  const auto stale = dir / ("graded-power.gcode.tmp-" + dead + "-0");
+  const auto stale_preview = dir / "previews" / ("layer_0000.png.tmp-" + dead + "-3-ab12");
+  const auto live = dir / ("report.json.tmp-" + std::to_string(::getpid()) + "-7-cd34");
+  for (const auto& p : {stale, stale_preview, live}) std::ofstream(p) << "partial";
+  pipeline::RunOptions options;
+  options.output_dir = dir;
+  options.previews = false;
+  pipeline::run_job(job, options);
+  CHECK_FALSE(std::filesystem::exists(stale));
+  CHECK_FALSE(std::filesystem::exists(stale_preview));
+  CHECK(std::filesystem::exists(live));  // this process is alive: its temporary stays
+  CHECK(std::filesystem::exists(dir / "graded-power.gcode"));
+  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("a child that misses its parent is an input error naming the part", "[io][run]") {
