@@ -66,6 +66,11 @@ struct BBox3 {
     max = {std::fmax(max.x, p.x), std::fmax(max.y, p.y), std::fmax(max.z, p.z)};
   }
   Vec3 size() const { return empty() ? Vec3{} : max - min; }
+  /// True when both boxes are non-empty and share at least a point (touching counts).
+  bool overlaps(const BBox3& o) const {
+    return !(empty() || o.empty() || max.x < o.min.x || o.max.x < min.x || max.y < o.min.y ||
+             o.max.y < min.y || max.z < o.min.z || o.max.z < min.z);
+  }
 };
 
 /// A closed polygon ring in millimetres. The last point is not repeated. Outer contours are

@@ -5,6 +5,19 @@
 
 namespace vgrade {
 
+double signed_volume_mm3(const TriangleMesh& mesh) {
+  const BBox3 box = mesh.bbox();
+  const Vec3 centre = (box.min + box.max) * 0.5;
+  double volume6 = 0.0;
+  for (const auto& face : mesh.faces) {
+    const Vec3 a = mesh.vertices[face[0]] - centre;
+    const Vec3 b = mesh.vertices[face[1]] - centre;
+    const Vec3 c = mesh.vertices[face[2]] - centre;
+    volume6 += dot(a, cross(b, c));
+  }
+  return volume6 / 6.0;
+}
+
 std::uint64_t mesh_fingerprint(const TriangleMesh& mesh, std::uint64_t seed) {
   const std::uint64_t h =
       fnv1a64_bytes(mesh.vertices.data(), mesh.vertices.size() * sizeof(Vec3), seed);

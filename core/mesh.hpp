@@ -25,6 +25,10 @@ struct TriangleMesh {
   }
 };
 
+/// Signed volume (divergence theorem about the bounding box's centre, which loses less to
+/// cancellation far from the origin), mm³; negative when the faces wind inwards.
+double signed_volume_mm3(const TriangleMesh& mesh);
+
 /// A content hash of the vertices and faces (FNV-1a from `seed`): equal meshes, equal bytes.
 std::uint64_t mesh_fingerprint(const TriangleMesh& mesh, std::uint64_t seed);
 

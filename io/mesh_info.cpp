@@ -83,16 +83,13 @@ void check_face_indices(const TriangleMesh& mesh) {
 // `collapsed` and counts each vertex's edge uses into bucket_start[v + 1].
 void measure_faces(const TriangleMesh& mesh, MeshInfo& info, std::vector<char>& collapsed,
                    std::vector<std::uint32_t>& bucket_start) {
-  // Volume about the box centre: same value for a closed mesh, less cancellation far from 0.
   const Vec3 centre = (info.bbox.min + info.bbox.max) * 0.5;
-  double volume6 = 0.0;
   double area2 = 0.0;
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& face = mesh.faces[f];
     const Vec3 a = mesh.vertices[face[0]] - centre;
     const Vec3 b = mesh.vertices[face[1]] - centre;
     const Vec3 c = mesh.vertices[face[2]] - centre;
-    volume6 += dot(a, cross(b, c));
     const double twice_area = length(cross(b - a, c - a));
     area2 += twice_area;
 
@@ -105,7 +102,7 @@ void measure_faces(const TriangleMesh& mesh, MeshInfo& info, std::vector<char>& 
     if (twice_area <= kDegenerateRatio * longest2) ++info.degenerate_faces;
     for (int k = 0; k < 3; ++k) ++bucket_start[std::min(face[k], face[(k + 1) % 3]) + 1];
   }
-  info.volume_mm3 = volume6 / 6.0;
+  info.volume_mm3 = signed_volume_mm3(mesh);
   info.area_mm2 = area2 * 0.5;
   info.inverted = info.volume_mm3 < 0.0;
 }

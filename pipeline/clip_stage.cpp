@@ -92,10 +92,7 @@ void check_clipping_parts(const std::vector<PlacedPart>& parts, const PlacedPart
   for (const PlacedPart& p : parts) {
     if (!warnings || p.role != PartRole::Clipping) continue;
     const BBox3 c = p.mesh.bbox();
-    const bool overlap = !(c.empty() || b.empty() || c.max.x < b.min.x || b.max.x < c.min.x ||
-                           c.max.y < b.min.y || b.max.y < c.min.y || c.max.z < b.min.z ||
-                           b.max.z < c.min.z);
-    if (!overlap)
+    if (!c.overlaps(b))
       warnings->push_back("clipping part '" + p.name + "' removes nothing from build part '" +
                           build.name + "': their bounding boxes do not overlap (" +
                           box_text(c) + " and " + box_text(b) + "); check its transform");

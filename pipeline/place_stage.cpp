@@ -17,11 +17,6 @@ using io::Job;
 using io::Part;
 using io::PartRole;
 
-bool boxes_overlap(const BBox3& a, const BBox3& b) {
-  return !(a.empty() || b.empty() || a.max.x < b.min.x || b.max.x < a.min.x ||
-           a.max.y < b.min.y || b.max.y < a.min.y || a.max.z < b.min.z || b.max.z < a.min.z);
-}
-
 LoadedMesh read_and_check_mesh(const std::filesystem::path& path) {
   LoadedMesh m;
   io::MeshReadReport rr;
@@ -46,7 +41,7 @@ void check_build_size(const Job& job, std::size_t index, const TriangleMesh& mes
                          ") is " + format_g(size.x, 4) + " x " + format_g(size.y, 4) + " x " +
                          format_g(size.z, 4) + " mm as placed: " + message);
   };
-  if (!(extent > 0.0) || std::fabs(io::analyze_mesh(mesh).volume_mm3) < 1e-9)
+  if (!(extent > 0.0) || std::fabs(signed_volume_mm3(mesh)) < 1e-9)
     fail("it has no volume (flat, every face degenerate, or scaled to nothing), so it gives no "
          "layers");
   // No machine builds parts tens of metres across: a mesh in microns (or 0.001 mm) is 1000x.
@@ -161,7 +156,7 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
   check_build_size(job, static_cast<std::size_t>(b), parts[static_cast<std::size_t>(b)].mesh);
   for (std::size_t i = 0; i < parts.size(); ++i) {
     if (parts[i].role != PartRole::Child && parts[i].role != PartRole::Settings) continue;
-    if (!boxes_overlap(parts[i].mesh.bbox(), build_box))
+    if (!parts[i].mesh.bbox().overlaps(build_box))
       throw InputError(job.source.string(), part_field(i),
                        std::string(io::to_string(parts[i].role)) + " part '" + parts[i].name +
                            "' does not touch build part '" + build.name +

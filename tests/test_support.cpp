@@ -149,6 +149,20 @@ TriangleMesh make_torus(double R, double r, int nu, int nv, Vec3 c) {
   return m;
 }
 
+LayerStack prism_stack(const ExPolygons& section, int layers, double height) {
+  LayerStack stack;
+  for (int i = 0; i < layers; ++i) {
+    Layer l;
+    l.index = i;
+    l.z_bottom = i * height;
+    l.z_top = (i + 1) * height;
+    l.z_slice = (i + 0.5) * height;
+    l.polygons = section;
+    stack.layers.push_back(l);
+  }
+  return stack;
+}
+
 Polygon rect(double x0, double y0, double x1, double y1) {
   return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
 }

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/mesh.hpp"
+#include "engine/layer_stack.hpp"
 #include "fields/field_spec.hpp"
 
 namespace vgrade::test {
@@ -42,6 +43,8 @@ TriangleMesh make_torus(double major_radius, double minor_radius, int major_segm
                         int minor_segments, Vec3 center = {});
 /// Axis-aligned rectangle [x0, x1] × [y0, y1], counter-clockwise.
 Polygon rect(double x0, double y0, double x1, double y1);
+/// `layers` layers of `section`, `height` thick each, from z = 0.
+LayerStack prism_stack(const ExPolygons& section, int layers, double height);
 /// The ring in the opposite orientation (a hole from a contour).
 Polygon reversed(Polygon ring);
 /// Exact volume of the polyhedral mesh (divergence theorem), mm³.

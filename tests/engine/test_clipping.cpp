@@ -24,17 +24,7 @@ constexpr double kHeight = 0.5;
 
 /// `layers` layers of `section`, kHeight thick, from z = 0.
 LayerStack prism_stack(const ExPolygons& section, int layers) {
-  LayerStack stack;
-  for (int i = 0; i < layers; ++i) {
-    Layer l;
-    l.index = i;
-    l.z_bottom = i * kHeight;
-    l.z_top = (i + 1) * kHeight;
-    l.z_slice = (i + 0.5) * kHeight;
-    l.polygons = section;
-    stack.layers.push_back(l);
-  }
-  return stack;
+  return test::prism_stack(section, layers, kHeight);
 }
 
 ExPolygons square(double x0, double y0, double x1, double y1) {

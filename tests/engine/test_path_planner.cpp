@@ -20,17 +20,7 @@ using test::rect;
 using test::reversed;
 
 LayerStack prism_stack(const ExPolygons& section, int layers, double height = 0.2) {
-  LayerStack stack;
-  for (int i = 0; i < layers; ++i) {
-    Layer l;
-    l.index = i;
-    l.z_bottom = i * height;
-    l.z_top = (i + 1) * height;
-    l.z_slice = (i + 0.5) * height;
-    l.polygons = section;
-    stack.layers.push_back(l);
-  }
-  return stack;
+  return test::prism_stack(section, layers, height);
 }
 
 std::size_t count_kind(const LayerToolpaths& l, PathKind kind) {
