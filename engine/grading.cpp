@@ -7,6 +7,7 @@
 
 #include "core/error.hpp"
 #include "core/parallel.hpp"
+#include "engine/grading_accounting.hpp"
 #include "engine/grading_pieces.hpp"
 #include "engine/grading_sampling.hpp"
 
@@ -19,8 +20,10 @@ namespace vgrade {
 namespace {
 
 using grading::ChannelWork;
+using grading::Deviation;
 using grading::PathGeometry;
 using grading::Piece;
+using grading::Reference;
 
 /// Per-layer accumulators, reduced in layer order at the end.
 struct LayerStats {
@@ -36,13 +39,18 @@ struct LayerStats {
 /// Grades one path: fits each channel, reshapes its pieces, and emits the split path.
 class PathGrader {
  public:
-  PathGrader(const GradeOptions& options, const ChannelSchema& schema, ChannelSampler& sampler,
-             LayerStats& stats)
+  /// `options` are the fitting options; `tolerances` the channels' own, which the accounting
+  /// measures against.
+  PathGrader(const GradeOptions& options, std::span<const double> tolerances,
+             const ChannelSchema& schema, ChannelSampler& sampler, LayerStats& stats)
       : options_(options),
+        tolerances_(tolerances),
         schema_(schema),
         stats_(stats),
         fitter_(options, schema, sampler, stats.samples) {
     work_.resize(options.channels.size());
+    refs_.resize(options.channels.size());
+    emitted_.resize(options.channels.size());
   }
 
   void grade(const LayerToolpaths& in, const Path& path, const Affine3& to_machine,
@@ -55,24 +63,46 @@ class PathGrader {
     for (std::size_t c = 0; c < options_.channels.size(); ++c) {
       const GradedChannel& ch = options_.channels[c];
       ChannelWork& w = work_[c];
-      fitter_.fit(c, geometry, w, stats_.channels[c].max_deviation);
+      ChannelGradeStats& st = stats_.channels[c];
+      const double tol = tolerances_[c];
+      const double nominal = schema_.nominal[ch.schema_index];
+      fitter_.fit(c, geometry, w, st.fitted_max_deviation);
+      Reference& ref = refs_[c];
+      if (fitter_.known(c) == KnownJumps::ExactAndConstant)
+        ref.from_pieces(w.pieces);
+      else
+        ref.from_samples(w.samples, geometry.total_length(), 2.0 * options_.locate_tolerance_mm);
+      // Out-of-tolerance length after each step, for the causes.
+      const double out_fit = grading::measure_deviation(ref, w.pieces, tol).out_mm();
       grading::apply_lead(ch, geometry.cumulative(), speeds, w.pieces);
+      const double out_lead = grading::measure_deviation(ref, w.pieces, tol).out_mm();
       grading::apply_ramp(ch, options_.min_segment_mm, w.pieces);
-      stats_.channels[c].merged_short += grading::merge_short(options_.min_segment_mm, w.pieces);
+      const double out_ramp = grading::measure_deviation(ref, w.pieces, tol).out_mm();
+      st.merged_short += grading::merge_short(options_.min_segment_mm, ch.tolerance, ref, w.pieces);
+      grading::quantize_pieces(ch.quantum, nominal, w.pieces);
+      const double out_merge = grading::measure_deviation(ref, w.pieces, tol).out_mm();
+      st.out_of_tolerance_mm.fit += out_fit;
+      st.out_of_tolerance_mm.lead += out_lead - out_fit;
+      st.out_of_tolerance_mm.ramp += out_ramp - out_lead;
+      st.out_of_tolerance_mm.min_segment += out_merge - out_ramp;
+      stage_out_[c] = out_merge;
+      double at_s = 0.0;
+      const double g = grading::steepest_gradient(ref, &at_s);
+      if (g > st.steepest_gradient) {
+        st.steepest_gradient = g;
+        st.steepest_gradient_at = {in.index, geometry.machine_at(at_s)};
+      }
       record_stats(c, w);
     }
     emit(in, path, geometry, out);
+    account_emitted(in, geometry);
   }
 
  private:
   void record_stats(std::size_t c, const ChannelWork& w) {
     ChannelGradeStats& st = stats_.channels[c];
-    const double nominal = schema_.nominal[options_.channels[c].schema_index];
     for (std::size_t i = 0; i < w.pieces.size(); ++i) {
       const Piece& p = w.pieces[i];
-      st.min_value = std::min(st.min_value, p.value);
-      st.max_value = std::max(st.max_value, p.value);
-      if (std::fabs(p.value - nominal) > 1e-12) st.modulated_length_mm += p.s1 - p.s0;
       const bool continuous_start = i > 0 && !w.pieces[i - 1].jump_end;
       const bool continuous_end = i + 1 < w.pieces.size() && !p.jump_end;
       if ((continuous_start || continuous_end) && p.s1 > p.s0)
@@ -112,12 +142,23 @@ class PathGrader {
       for (std::size_t k = 0; k < cc; ++k)
         out.channel_values.push_back(in.channel_values[(path.first + src_seg) * cc + k]);
     };
-    auto set_segment_values = [&](double s_mid) {
-      // The segment starting at the previously pushed point.
+    for (auto& e : emitted_) e.clear();
+    auto set_segment_values = [&](double s0, double s1) {
+      // The segment starting at the previously pushed point, and the emitted pieces as stored.
       const std::size_t idx = out.points.size() - 1;
-      for (std::size_t c = 0; c < options_.channels.size(); ++c)
-        out.channel_values[idx * cc + options_.channels[c].schema_index] =
-            static_cast<float>(piece_value(work_[c].pieces, s_mid));
+      for (std::size_t c = 0; c < options_.channels.size(); ++c) {
+        const double value = piece_value(work_[c].pieces, 0.5 * (s0 + s1));
+        const float v = static_cast<float>(value);
+        out.channel_values[idx * cc + options_.channels[c].schema_index] = v;
+        // What is written: the stored float, which the writer rounds back to the quantum's
+        // decimals when there is one (the piece's value was rounded to it).
+        const double written = options_.channels[c].quantum > 0.0 ? value : static_cast<double>(v);
+        std::vector<Piece>& e = emitted_[c];
+        if (!e.empty() && e.back().value == written)
+          e.back().s1 = s1;
+        else
+          e.push_back({s0, s1, written, false});
+      }
     };
     const std::size_t last = path.count - 1;
     push_point(in.points[path.first], 0);
@@ -126,11 +167,11 @@ class PathGrader {
       while (next_break < kept.size() && kept[next_break] < seg_end - kEps) {
         const double b = kept[next_break++];
         if (b <= cum[k] + kEps) continue;
-        set_segment_values(0.5 * (prev_s + b));
+        set_segment_values(prev_s, b);
         push_point(geometry.planar_at(b), k);
         prev_s = b;
       }
-      set_segment_values(0.5 * (prev_s + seg_end));
+      set_segment_values(prev_s, seg_end);
       push_point(in.points[path.first + k + 1], std::min(k + 1, last - 1));
       prev_s = seg_end;
     }
@@ -139,11 +180,37 @@ class PathGrader {
     out.paths.push_back(np);
   }
 
+  /// The emitted pieces (as stored) against each channel's reference.
+  void account_emitted(const LayerToolpaths& in, const PathGeometry& geometry) {
+    for (std::size_t c = 0; c < options_.channels.size(); ++c) {
+      ChannelGradeStats& st = stats_.channels[c];
+      const double nominal = schema_.nominal[options_.channels[c].schema_index];
+      const Deviation d = grading::measure_deviation(refs_[c], emitted_[c], tolerances_[c]);
+      st.graded_length_mm += d.length_mm;
+      st.within_tolerance_mm += d.within_mm;
+      st.within_2x_tolerance_mm += d.within_2x_mm;
+      st.out_of_tolerance_mm.output += d.out_mm() - stage_out_[c];
+      if (d.max > st.max_deviation) {
+        st.max_deviation = d.max;
+        st.max_deviation_at = {in.index, geometry.machine_at(d.max_s)};
+      }
+      for (const Piece& p : emitted_[c]) {
+        st.min_value = std::min(st.min_value, p.value);
+        st.max_value = std::max(st.max_value, p.value);
+        if (std::fabs(p.value - nominal) > 1e-12) st.modulated_length_mm += p.s1 - p.s0;
+      }
+    }
+  }
+
   const GradeOptions& options_;
+  std::span<const double> tolerances_;
   const ChannelSchema& schema_;
   LayerStats& stats_;
   grading::PieceFitter fitter_;
   std::vector<ChannelWork> work_;
+  std::vector<Reference> refs_;
+  std::vector<std::vector<Piece>> emitted_;
+  std::vector<double> stage_out_ = std::vector<double>(options_.channels.size(), 0.0);
   std::vector<double> breaks_;
 };
 
@@ -165,7 +232,8 @@ void copy_path(const LayerToolpaths& in, const Path& path, LayerToolpaths& out) 
 /// Grades layer `in` into `out` and fills its stats. Returns false when it only copied the layer
 /// (nothing graded, or `cancelled`).
 bool grade_layer(const Toolpaths& paths, const LayerToolpaths& in, const GradeOptions& options,
-                 ChannelSampler* sampler, bool cancelled, LayerToolpaths& out, LayerStats& st) {
+                 std::span<const double> tolerances, ChannelSampler* sampler, bool cancelled,
+                 LayerToolpaths& out, LayerStats& st) {
   const std::size_t nc = options.channels.size();
   st.channels.assign(nc, ChannelGradeStats{});
   for (auto& ch : st.channels) {
@@ -181,7 +249,7 @@ bool grade_layer(const Toolpaths& paths, const LayerToolpaths& in, const GradeOp
     out = in;
     return false;
   }
-  PathGrader grader(options, paths.channels, *sampler, st);
+  PathGrader grader(options, tolerances, paths.channels, *sampler, st);
   for (const Path& p : in.paths) {
     if ((p.kind == PathKind::Travel && !options.grade_travel) || p.count < 2) {
       copy_path(in, p, out);
@@ -214,7 +282,23 @@ GradeReport reduce_report(const std::vector<LayerStats>& stats, std::size_t nc) 
       t.max_value = std::max(t.max_value, s.max_value);
       t.pieces += s.pieces;
       t.merged_short += s.merged_short;
-      t.max_deviation = std::max(t.max_deviation, s.max_deviation);
+      t.fitted_max_deviation = std::max(t.fitted_max_deviation, s.fitted_max_deviation);
+      if (s.max_deviation > t.max_deviation) {
+        t.max_deviation = s.max_deviation;
+        t.max_deviation_at = s.max_deviation_at;
+      }
+      if (s.steepest_gradient > t.steepest_gradient) {
+        t.steepest_gradient = s.steepest_gradient;
+        t.steepest_gradient_at = s.steepest_gradient_at;
+      }
+      t.graded_length_mm += s.graded_length_mm;
+      t.within_tolerance_mm += s.within_tolerance_mm;
+      t.within_2x_tolerance_mm += s.within_2x_tolerance_mm;
+      t.out_of_tolerance_mm.fit += s.out_of_tolerance_mm.fit;
+      t.out_of_tolerance_mm.lead += s.out_of_tolerance_mm.lead;
+      t.out_of_tolerance_mm.ramp += s.out_of_tolerance_mm.ramp;
+      t.out_of_tolerance_mm.min_segment += s.out_of_tolerance_mm.min_segment;
+      t.out_of_tolerance_mm.output += s.out_of_tolerance_mm.output;
       t.modulated_length_mm += s.modulated_length_mm;
       shortest[c] = std::min(shortest[c], st.shortest_continuous[c]);
     }
@@ -242,6 +326,14 @@ Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
       throw InternalError("grade_toolpaths: channel index outside the schema");
     if (!(c.tolerance > 0.0)) throw InternalError("grade_toolpaths: tolerance must be > 0");
   }
+  // Pieces are fitted to the tolerance less half the output's rounding step, so that the
+  // written value holds the channel's own tolerance, which the accounting measures against.
+  GradeOptions fit = options;
+  std::vector<double> tolerances;
+  for (GradedChannel& c : fit.channels) {
+    tolerances.push_back(c.tolerance);
+    if (c.quantum > 0.0 && 0.5 * c.quantum < c.tolerance) c.tolerance -= 0.5 * c.quantum;
+  }
   Toolpaths out;
   out.channels = paths.channels;
   out.to_machine = paths.to_machine;
@@ -256,7 +348,7 @@ Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
       [&](std::size_t begin, std::size_t end) {
         std::unique_ptr<ChannelSampler> sampler = nc > 0 ? make_sampler() : nullptr;
         for (std::size_t li = begin; li < end; ++li) {
-          if (!grade_layer(paths, paths.layers[li], options, sampler.get(),
+          if (!grade_layer(paths, paths.layers[li], fit, tolerances, sampler.get(),
                            cancelled.load(std::memory_order_relaxed), out.layers[li], stats[li]))
             continue;
           const std::size_t n = ++done;

@@ -12,9 +12,15 @@
 /// (at most half a voxel of the finest grid), jumps are located by bisection to
 /// `locate_tolerance_mm` (a region's zero crossing of the interpolated SDF), and the samples are
 /// fitted greedily by constant pieces whose value stays within the channel's tolerance of every
-/// sample. Then set-point changes move `lead_mm` earlier along the path, pieces shorter than
-/// `min_segment_mm` merge into the neighbour with the nearer value, and the breakpoints of all
-/// channels become new points on the path.
+/// sample. Then set-point changes move `lead_mm` earlier along the path, jumps become ramps,
+/// pieces shorter than `min_segment_mm` are removed where that costs the least worst deviation
+/// (grading_pieces.hpp: merge_short), values are rounded to the step the output writes, and the
+/// breakpoints of all channels become new points on the path.
+///
+/// Every figure of the report's deviation is measured on what is emitted (after all of that,
+/// the values as stored for writing) against the field as the grader knows it along the path:
+/// the linear interpolation of its samples, or a part's exact sections. The length out of
+/// tolerance is attributed to each step in turn (ChannelGradeStats::out_of_tolerance_mm).
 ///
 /// Fields are sampled at the middle of each layer's bead (z_top − height/2) in machine
 /// coordinates (Toolpaths::to_machine).
@@ -70,6 +76,11 @@ struct GradedChannel {
   double ramp_mm = 0.0;          ///< a located jump becomes a ramp over this length, centred
                                  ///< on the (led) boundary, in steps of at most 2·tolerance
                                  ///< (fewer where min_segment_mm allows no more)
+  double quantum = 0.0;          ///< the step the output writes values in (10^−decimals; 0:
+                                 ///< exact). Values off nominal are rounded to it, and pieces
+                                 ///< are fitted to tolerance − quantum/2 so that the written
+                                 ///< value holds the tolerance (to the tolerance itself when
+                                 ///< quantum/2 ≥ tolerance: the accounting then shows it)
 };
 
 struct GradeOptions {
@@ -80,7 +91,30 @@ struct GradeOptions {
   bool grade_travel = false;         ///< travel paths are never graded unless set
 };
 
-/// Per graded channel figures.
+/// Path length out of tolerance, by the step that put it there. Measured after each step in
+/// turn on the same reference, so the causes add up to the emitted total (a step can also
+/// bring path back into tolerance: a cause can be negative).
+struct DeviationCauses {
+  double fit = 0.0;          ///< the constant-piece fit itself (0 unless a located jump's
+                             ///< half-interval of locate_tolerance_mm is counted)
+  double lead = 0.0;         ///< lead_mm and latency_s moving changes earlier
+  double ramp = 0.0;         ///< set-point ramps replacing jumps
+  double min_segment = 0.0;  ///< pieces shorter than min_segment_mm removed, and the
+                             ///< rounding to the output's decimals
+  double output = 0.0;       ///< where channels' changes closer than min_segment_mm share one
+                             ///< point on the path (the last change point written wins)
+  double total() const { return fit + lead + ramp + min_segment + output; }
+};
+
+/// A place on the toolpaths: layer index and machine-frame point, mm.
+struct PathLocation {
+  int layer = -1;  ///< -1: none
+  Vec3 point{};
+};
+
+/// Per graded channel figures. Deviations are measured on the emitted pieces (the values as
+/// stored for writing) against the grader's reference of the field along each path: the
+/// linear interpolation of its dense samples, or a part's exact sections.
 struct ChannelGradeStats {
   double min_value = 0.0;
   double max_value = 0.0;
@@ -88,9 +122,18 @@ struct ChannelGradeStats {
   std::size_t uniform_pieces = 0;  ///< pieces uniform subdivision would need for the same
                                    ///< tolerance (step = the shortest piece this channel needed
                                    ///< where the field is continuous)
-  std::size_t merged_short = 0;    ///< pieces merged because shorter than min_segment_mm
-  double max_deviation = 0.0;      ///< max |emitted − sampled| over all samples
-  double modulated_length_mm = 0.0;///< path length whose value differs from nominal
+  std::size_t merged_short = 0;    ///< pieces removed because shorter than min_segment_mm
+  double fitted_max_deviation = 0.0;  ///< max |fitted piece − sample| before lead, ramps and
+                                      ///< merges
+  double max_deviation = 0.0;      ///< max |emitted − reference|
+  PathLocation max_deviation_at;   ///< where it is
+  double graded_length_mm = 0.0;   ///< path length graded
+  double within_tolerance_mm = 0.0;     ///< emitted within the tolerance of the reference
+  double within_2x_tolerance_mm = 0.0;  ///< within twice the tolerance
+  DeviationCauses out_of_tolerance_mm;  ///< length out of tolerance, by cause
+  double steepest_gradient = 0.0;  ///< the reference's steepest change, units per mm
+  PathLocation steepest_gradient_at;
+  double modulated_length_mm = 0.0;///< emitted path length whose value differs from nominal
 };
 
 struct GradeReport {

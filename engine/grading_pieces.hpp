@@ -33,9 +33,20 @@ void apply_ramp(const GradedChannel& ch, double min_segment_mm, std::vector<Piec
 /// Joins neighbours with equal values into one piece (the later one's end and jump_end).
 void merge_equal_neighbours(std::vector<Piece>& pieces);
 
-/// Joins equal neighbours, then merges pieces shorter than `min_segment_mm` (shortest first)
-/// into the neighbour with the nearer value. Returns how many were merged.
-std::size_t merge_short(double min_segment_mm, std::vector<Piece>& pieces);
+class Reference;
+
+/// Joins equal neighbours, then removes pieces shorter than `min_segment_mm`, shortest first
+/// (the leftmost of equal lengths), in O(n log n). A short piece's span is shared between its
+/// neighbours, which keep their values, at the cut that leaves the least path more than
+/// `tolerance` from `ref`, then the least worst deviation (a piece at a path's end goes to its
+/// one neighbour). Unmodulated path is never written off nominal by a merge: no value changes.
+/// Returns how many short pieces were removed.
+std::size_t merge_short(double min_segment_mm, double tolerance, const Reference& ref,
+                        std::vector<Piece>& pieces);
+
+/// Rounds every value other than `nominal` to the nearest multiple of `quantum` (the step the
+/// output can write; nothing when quantum ≤ 0), then joins equal neighbours.
+void quantize_pieces(double quantum, double nominal, std::vector<Piece>& pieces);
 
 /// Value of the piece covering arc length `s` (the last piece's beyond the end).
 double piece_value(std::span<const Piece> pieces, double s);

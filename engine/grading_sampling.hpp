@@ -84,6 +84,8 @@ class PieceFitter {
   /// Fits graded channel `c` along the current path into `w.pieces`; raises `max_deviation`
   /// to the largest |piece value − sample| seen.
   void fit(std::size_t c, const PathGeometry& geometry, ChannelWork& w, double& max_deviation);
+  /// What the sampler knows of channel c's jumps.
+  KnownJumps known(std::size_t c) const { return known_[c]; }
 
  private:
   void build_base_samples(const PathGeometry& geometry);

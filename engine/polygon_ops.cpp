@@ -171,6 +171,18 @@ ExPolygons offset_ex(const ExPolygons& polys, double delta_mm, const OffsetOptio
   return expolygons_from_polytree(tree);
 }
 
+ExPolygons offset_polylines(std::span<const Polyline> lines, double delta_mm,
+                            const OffsetOptions& options) {
+  ClipperLib::ClipperOffset offset(options.miter_limit,
+                                   options.arc_tolerance_mm * kClipperUnitsPerMm);
+  for (const Polyline& line : lines)
+    if (line.size() >= 2)
+      offset.AddPath(to_clipper(line), to_join_type(options.join), ClipperLib::etOpenButt);
+  ClipperLib::PolyTree tree;
+  offset.Execute(tree, delta_mm * kClipperUnitsPerMm);
+  return expolygons_from_polytree(tree);
+}
+
 RingCounts count_rings(const ExPolygons& polys) {
   RingCounts counts;
   counts.contours = polys.size();

@@ -84,6 +84,11 @@ struct OffsetOptions {
 /// contour grows. Parts that vanish are dropped.
 ExPolygons offset_ex(const ExPolygons& polys, double delta_mm, const OffsetOptions& options = {});
 
+/// The area within `delta_mm` (> 0) of open polylines: each swept by a disc of that radius
+/// with butt ends (a bead of width 2·delta along its centre line), unioned.
+ExPolygons offset_polylines(std::span<const Polyline> lines, double delta_mm,
+                            const OffsetOptions& options = {});
+
 /// Number of contours and holes over all polygons.
 struct RingCounts {
   std::size_t contours = 0;

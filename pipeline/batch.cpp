@@ -132,6 +132,20 @@ void remove_quietly(const fs::path& p) {
   fs::remove_all(p, ec);
 }
 
+/// The warnings a finished variant's report.json lists (none when it cannot be read).
+std::vector<std::string> stored_warnings(const fs::path& report) {
+  std::vector<std::string> out;
+  try {
+    const Json j = Json::parse(read_file(report));
+    if (j.contains("warnings") && j["warnings"].is_array())
+      for (const Json& w : j["warnings"])
+        if (w.is_string()) out.push_back(w.get<std::string>());
+  } catch (const std::exception&) {
+    out.push_back("the stored " + report.string() + " cannot be read");
+  }
+  return out;
+}
+
 VariantRecord run_variant(const Sweep& sweep, const SweepVariant& variant,
                           const BatchOptions& options, JobCache* cache, FileHashes* hashes) {
   const auto t0 = Clock::now();
@@ -150,6 +164,7 @@ VariantRecord run_variant(const Sweep& sweep, const SweepVariant& variant,
     const std::string stored = read_small(final_dir / ".input-hash");
     if (!stored.empty() && stored == rec.input_hash + "\n" &&
         fs::is_regular_file(final_dir / "report.json")) {
+      if (options.strict) check_strict(job, stored_warnings(final_dir / "report.json"));
       rec.status = VariantStatus::Skipped;
       rec.outputs = list_outputs(final_dir, variant.id);
       rec.total_s = seconds_since(t0);
@@ -160,6 +175,7 @@ VariantRecord run_variant(const Sweep& sweep, const SweepVariant& variant,
     std::optional<JobCache> own;
     if (!cache && !options.grid_cache_dir.empty()) cache = &own.emplace(1, options.grid_cache_dir);
     JobResult result = compute_job(job, {}, cache);
+    if (options.strict) check_strict(job, result.summary.warnings);
     remove_quietly(temp_dir);  // left over from an interrupted run
     RunOptions ro;
     ro.output_dir = temp_dir;
@@ -180,6 +196,7 @@ VariantRecord run_variant(const Sweep& sweep, const SweepVariant& variant,
     remove_quietly(temp_dir);
     rec.status = VariantStatus::Failed;
     rec.error = e.what();
+    rec.refused_strict = dynamic_cast<const StrictRefusal*>(&e) != nullptr;
   }
   rec.total_s = seconds_since(t0);
   return rec;
@@ -294,6 +311,7 @@ BatchResult run_batch(const Sweep& sweep, const BatchOptions& options) {
     result.ok += r.status == VariantStatus::Ok;
     result.failed += r.status == VariantStatus::Failed;
     result.skipped += r.status == VariantStatus::Skipped;
+    result.refused_strict += r.refused_strict;
   }
   result.cache = cache.stats();
   result.manifest = options.output_dir / manifest_name(options.shard);

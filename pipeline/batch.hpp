@@ -41,6 +41,7 @@ struct VariantRecord {
   RunTimings timings;                 ///< stages, s (zero when skipped)
   double total_s = 0.0;               ///< wall clock of the whole variant, s
   std::string error;                  ///< failed only
+  bool refused_strict = false;        ///< failed under BatchOptions::strict for its warnings
   std::vector<std::string> warnings;  ///< the job's warnings
 };
 
@@ -71,6 +72,9 @@ struct BatchOptions {
   /// or without use_cache.
   std::filesystem::path grid_cache_dir;
   bool parallel = true;                    ///< run variants concurrently (else one after another)
+  /// A variant with warnings fails, its outputs unwritten (a skipped variant whose stored
+  /// report has warnings fails too).
+  bool strict = false;
   /// Mixed into every input hash, e.g. "vgrade 0.3.0": a different build reruns every variant.
   std::string hash_salt;
   std::function<void(const BatchProgress&)> progress;
@@ -79,6 +83,7 @@ struct BatchOptions {
 struct BatchResult {
   std::vector<VariantRecord> records;  ///< this shard's variants, by index
   std::size_t ok = 0, failed = 0, skipped = 0;
+  std::size_t refused_strict = 0;  ///< of the failed: refused under strict for warnings
   std::filesystem::path manifest;  ///< manifest.json or manifest.shard-I-of-N.json
   JobCache::Stats cache;
   double elapsed_s = 0.0;

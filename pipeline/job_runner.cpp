@@ -191,6 +191,7 @@ Toolpaths grade_build(const Job& job, const Toolpaths& planned,
     gc.lead_mm = job.process.lead_mm;
     gc.latency_s = job.process.latency_s;
     gc.ramp_mm = job.process.setpoint_ramp_mm;
+    gc.quantum = written_quantum(job, job.channels[c].name);
     go.channels.push_back(gc);
     map.push_back(*field_set.find_channel(job.channels[c].name));
   }
@@ -233,6 +234,7 @@ void check_job(const Job& job, std::vector<std::string>* warnings) {
     throw InputError(job.source.string(), part_field(build_index, "mesh"),
                      "the build part gives no layers (flat or empty mesh?)");
   check_clipping_parts(parts, build, warnings);
+  check_children(job, parts, build, warnings);
   // The planner's settings, as a run maps them (a pattern the planner lacks fails here).
   io::region_settings_for(job);
   // Fields: compiled, files read and the voxel budget checked, without building a grid.
@@ -292,7 +294,20 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
   summary.modulated_length_mm = modulated_length_mm(job, graded);
   for (std::size_t c : graded_job_channels(job))
     result.graded_channels.push_back(job.channels[c].name);
+  if (!result.graded_channels.empty()) {
+    result.children = child_coverage(job, result);
+    grading_warnings(job, result, summary.warnings);
+  }
   return result;
+}
+
+void check_strict(const Job& job, const std::vector<std::string>& warnings) {
+  if (warnings.empty()) return;
+  std::string list;
+  for (const std::string& w : warnings) list += "\n  warning: " + w;
+  throw StrictRefusal(job.source.string(), "",
+                      "refused under --strict: " + std::to_string(warnings.size()) +
+                          " warning(s), nothing written" + list);
 }
 
 RunSummary run_job(const Job& job, const RunOptions& options) {
@@ -319,6 +334,7 @@ RunSummary run_job(const Job& job, const RunOptions& options) {
     result.summary.grid_files_written = st.grid_file_writes;
     result.summary.grid_file_errors = st.grid_file_errors;
   }
+  if (options.strict) check_strict(job, result.summary.warnings);
   if (options.write_outputs) write_job_outputs(job, result, options);
   return result.summary;
 }

@@ -24,6 +24,7 @@
 #include "engine/toolpath.hpp"
 #include "fields/field_set.hpp"
 #include "io/job_file.hpp"
+#include "pipeline/grade_checks.hpp"
 #include "pipeline/job_cache.hpp"
 #include "pipeline/stages.hpp"
 
@@ -37,6 +38,9 @@ struct RunOptions {
   std::size_t max_layer_previews = 12;                   ///< evenly spread over the layers
   std::optional<std::filesystem::path> export_meshes_dir;///< placed parts as binary STL
   bool write_outputs = true;                             ///< false: compute only (validate)
+  /// Refuse a job that gives any warning (InputError naming the job and every warning),
+  /// before anything is written.
+  bool strict = false;
   ProgressFn progress;
 };
 
@@ -71,8 +75,18 @@ struct JobResult {
   GradeReport grade;
   std::vector<std::string> graded_channels;  ///< names, in GradeReport::channels order
   std::shared_ptr<const fields::FieldSet> fields;  ///< null when nothing is graded
+  std::vector<ChildCoverage> children;  ///< per child part a graded channel reads
   RunSummary summary;
 };
+
+/// A job refused under RunOptions::strict (or BatchOptions::strict) for its warnings.
+class StrictRefusal : public InputError {
+ public:
+  using InputError::InputError;
+};
+
+/// Throws StrictRefusal naming the job file and listing `warnings`, when there are any.
+void check_strict(const io::Job& job, const std::vector<std::string>& warnings);
 
 /// Runs the pure part of a job (load, place, slice, plan, fields, grade). Writes nothing.
 /// With `cache`, meshes and field sets are taken from / added to it.

@@ -162,6 +162,62 @@ ordered_json per_layer_json(const RunReportInput& in, const std::vector<int>& de
   return layers;
 }
 
+ordered_json location_json(const PathLocation& at) {
+  if (at.layer < 0) return nullptr;
+  return {{"layer", at.layer}, {"x", r6(at.point.x)}, {"y", r6(at.point.y)}, {"z", r6(at.point.z)}};
+}
+
+/// The grader's figures for graded channel g, measured on the emitted pieces.
+ordered_json grading_json(const RunReportInput& in, std::size_t g) {
+  const ChannelGradeStats& s = in.grade.channels[g];
+  double tol = 0.0;
+  for (const auto& spec : in.job.channels)
+    if (spec.name == in.graded_channels[g]) tol = spec.tolerance;
+  const double len = s.graded_length_mm;
+  const auto fraction = [&](double v) { return len > 0.0 ? r6(v / len) : 1.0; };
+  const DeviationCauses& c = s.out_of_tolerance_mm;
+  ordered_json j = {{"pieces", s.pieces},
+                    {"uniform_pieces", s.uniform_pieces},
+                    {"merged_short", s.merged_short},
+                    {"tolerance", r6(tol)},
+                    {"graded_length_mm", r6(len)},
+                    {"within_tolerance_fraction", fraction(s.within_tolerance_mm)},
+                    {"within_2x_tolerance_fraction", fraction(s.within_2x_tolerance_mm)},
+                    {"out_of_tolerance_mm", r6(len - s.within_tolerance_mm)},
+                    {"out_of_tolerance_mm_by_cause",
+                     {{"fit", r6(c.fit)},
+                      {"lead_latency", r6(c.lead)},
+                      {"setpoint_ramp", r6(c.ramp)},
+                      {"min_segment", r6(c.min_segment)},
+                      {"shared_change_points", r6(c.output)}}},
+                    {"max_deviation", r6(s.max_deviation)},
+                    {"max_deviation_at", location_json(s.max_deviation_at)},
+                    {"fitted_max_deviation", r6(s.fitted_max_deviation)},
+                    {"steepest_gradient_per_mm", r6(s.steepest_gradient)},
+                    {"steepest_gradient_at", location_json(s.steepest_gradient_at)}};
+  if (s.steepest_gradient > 0.0 && tol > 0.0)
+    j["min_segment_mm_for_tolerance"] = r6(2.0 * tol / s.steepest_gradient);
+  return j;
+}
+
+ordered_json children_json(const std::vector<ChildCoverage>& children) {
+  ordered_json out = ordered_json::array();
+  for (const ChildCoverage& c : children) {
+    ordered_json j = {{"part", c.part},
+                      {"channels", c.channels},
+                      {"layers_crossed", c.layers_crossed},
+                      {"layers_touched", c.layers_touched},
+                      {"inside_length_mm", r6(c.inside_length_mm)},
+                      {"modulated_length_mm", r6(c.modulated_length_mm)},
+                      {"footprint_mm2", r6(c.footprint_mm2)},
+                      {"footprint_covered_fraction", r6(c.covered_fraction())},
+                      {"bead_centre_depth_mm", r6(c.bead_centre_depth_mm)}};
+    if (c.reach_mm) j["reach_mm"] = r6(*c.reach_mm);
+    out.push_back(j);
+  }
+  return out;
+}
+
 /// Per channel: the whole job's tally, how many layers modulate it, and the grader's figures.
 ordered_json channels_json(const RunReportInput& in, const std::vector<ChannelTally>& totals,
                            const ordered_json& layers) {
@@ -179,11 +235,7 @@ ordered_json channels_json(const RunReportInput& in, const std::vector<ChannelTa
     cj["layers_modulated"] = layers_modulated;
     for (std::size_t g = 0; g < in.graded_channels.size() && g < in.grade.channels.size(); ++g) {
       if (in.graded_channels[g] != schema.names[c]) continue;
-      const ChannelGradeStats& s = in.grade.channels[g];
-      cj["grading"] = {{"pieces", s.pieces},
-                       {"uniform_pieces", s.uniform_pieces},
-                       {"merged_short", s.merged_short},
-                       {"max_deviation", r6(s.max_deviation)}};
+      cj["grading"] = grading_json(in, g);
     }
     channels[schema.names[c]] = cj;
   }
@@ -221,6 +273,7 @@ std::string run_report_json(const RunReportInput& in) {
   std::vector<ChannelTally> totals(schema.size());
   const ordered_json layers = per_layer_json(in, decimals, totals);
   j["channels"] = channels_json(in, totals, layers);
+  if (in.children && !in.children->empty()) j["children"] = children_json(*in.children);
   j["per_layer"] = layers;
   j["warnings"] = in.warnings;
   return j.dump(2) + "\n";

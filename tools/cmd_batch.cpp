@@ -29,6 +29,7 @@ struct BatchArgs {
   std::string grid_cache;
   bool serial = false;
   bool quiet = false;
+  bool strict = false;
 };
 
 /// SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT (minus SLURM_ARRAY_TASK_MIN), if set.
@@ -92,6 +93,7 @@ void run(const BatchArgs& args, Context& ctx) {
   options.use_cache = !args.no_cache;
   options.grid_cache_dir = args.grid_cache;
   options.parallel = !args.serial;
+  options.strict = args.strict;
   options.hash_salt = std::string("vgrade ") + VGRADE_VERSION;
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   if (args.progress || tty) {
@@ -140,7 +142,7 @@ void run(const BatchArgs& args, Context& ctx) {
     out += "  wrote " + r.manifest.string() + "\n";
     std::fputs(out.c_str(), stdout);
   }
-  ctx.exit_code = r.failed > 0 ? 1 : 0;
+  ctx.exit_code = r.refused_strict > 0 ? 2 : r.failed > 0 ? 1 : 0;
 }
 
 }  // namespace
@@ -151,7 +153,8 @@ void add_batch_command(CLI::App& app, Context& ctx) {
       "batch",
       "Run every variant of a sweep file (a base job plus axes of overrides, see docs/batch.md)\n"
       "into OUTDIR/<id>/ and record them in OUTDIR/manifest.json. Exit code 1 if a variant\n"
-      "failed, 2 for a bad sweep file. Reruns skip variants whose inputs did not change.");
+      "failed, 2 for a bad sweep file (or, with --strict, a variant with warnings). Reruns skip\n"
+      "variants whose inputs did not change.");
   cmd->add_option("sweep", args->sweep, "Sweep file (JSON)");
   cmd->add_option("-o,--output", args->output_dir, "Output folder (created if missing)");
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
@@ -168,6 +171,8 @@ void add_batch_command(CLI::App& app, Context& ctx) {
                   "Keep distance grids in this folder between runs (read before building, "
                   "written after; outputs are the same with or without it)");
   cmd->add_flag("--serial", args->serial, "Run variants one after another");
+  cmd->add_flag("--strict", args->strict,
+                "A variant with warnings fails, its outputs unwritten; exit code 2 if one did");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
   cmd->callback([args, &ctx] { run(*args, ctx); });
 }

@@ -21,6 +21,7 @@ struct RunArgs {
   std::string grid_cache;
   bool progress = false;
   bool quiet = false;
+  bool strict = false;
 };
 
 void run(const RunArgs& args, Context& ctx) {
@@ -32,6 +33,7 @@ void run(const RunArgs& args, Context& ctx) {
   if (!args.export_meshes.empty()) options.export_meshes_dir = args.export_meshes;
   options.progress = terminal_progress(args.progress);
   options.grid_cache_dir = args.grid_cache;
+  options.strict = args.strict;
   const pipeline::RunSummary s = pipeline::run_job(job, options);
   for (const std::string& w : s.warnings) warn(w);
   if (s.grid_file_errors > 0)
@@ -88,6 +90,8 @@ void add_run_command(CLI::App& app, Context& ctx) {
                   "written after; outputs are the same with or without it)");
   cmd->add_flag("--progress", args->progress, "Show progress even when stderr is not a terminal");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
+  cmd->add_flag("--strict", args->strict,
+                "Treat every warning as an error: exit code 2 and nothing written");
   cmd->callback([args, &ctx] { run(*args, ctx); });
 }
 

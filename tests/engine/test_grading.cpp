@@ -212,7 +212,7 @@ TEST_CASE("continuous fields stay within tolerance with fewer pieces than unifor
         CHECK(std::fabs(l.channel(s.i, 1) - v) <= 0.05 + 1e-5);
       }
     });
-  CHECK(report.channels[0].max_deviation <= 0.05 + 1e-12);
+  CHECK(report.channels[0].max_deviation <= 0.05 + 1e-6);  // + float storage
   CHECK(report.channels[0].pieces > 0);
   CHECK(report.channels[0].pieces <= report.channels[0].uniform_pieces);
 }
@@ -345,7 +345,7 @@ TEST_CASE("a flat stretch keeps its exact value up to where the field leaves it"
     }
   }
   CHECK(changed);
-  CHECK(report.channels[0].max_deviation <= 0.01 + 1e-12);
+  CHECK(report.channels[0].max_deviation <= 0.01 + 1e-6);  // + float storage
 }
 
 TEST_CASE("a cancelled grade throws Cancelled and returns nothing half-graded",
