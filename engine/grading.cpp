@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "core/error.hpp"
 #include "core/parallel.hpp"
@@ -42,9 +43,11 @@ class PathGrader {
   /// `options` are the fitting options; `tolerances` the channels' own, which the accounting
   /// measures against.
   PathGrader(const GradeOptions& options, std::span<const double> tolerances,
-             const ChannelSchema& schema, ChannelSampler& sampler, LayerStats& stats)
+             const ChannelSchema& schema, ChannelSampler& sampler, LayerStats& stats,
+             std::atomic<std::size_t>& pieces_made)
       : options_(options),
         tolerances_(tolerances),
+        pieces_made_(pieces_made),
         schema_(schema),
         stats_(stats),
         fitter_(options, schema, sampler, stats.samples) {
@@ -53,7 +56,9 @@ class PathGrader {
     emitted_.resize(options.channels.size());
   }
 
-  void grade(const LayerToolpaths& in, const Path& path, const Affine3& to_machine,
+  /// Grades one path; returns false, emitting nothing, when the grade's piece budget is spent
+  /// (over_budget_channel() then says which channel spent it).
+  bool grade(const LayerToolpaths& in, const Path& path, const Affine3& to_machine,
              LayerToolpaths& out) {
     const PathGeometry geometry(in, path, to_machine);
     stats_.segments_in += path.segment_count();
@@ -76,7 +81,17 @@ class PathGrader {
       const double out_fit = grading::measure_deviation(ref, w.pieces, tol).out_mm();
       grading::apply_lead(ch, geometry.cumulative(), speeds, w.pieces);
       const double out_lead = grading::measure_deviation(ref, w.pieces, tol).out_mm();
-      grading::apply_ramp(ch, options_.min_segment_mm, w.pieces);
+      if (!spend(c, w.pieces.size())) return false;
+      const std::size_t made = pieces_made_.load(std::memory_order_relaxed);
+      const std::size_t left = made < options_.max_pieces ? options_.max_pieces - made : 0;
+      const std::size_t before_ramp = w.pieces.size();
+      if (!grading::apply_ramp(ch, options_.min_segment_mm, left + before_ramp, w.pieces)) {
+        // Past the budget as if the ramp had been made.
+        pieces_made_.fetch_add(options_.max_pieces + 1, std::memory_order_relaxed);
+        over_budget_ = c;
+        return false;
+      }
+      if (!spend(c, w.pieces.size() - before_ramp)) return false;
       const double out_ramp = grading::measure_deviation(ref, w.pieces, tol).out_mm();
       st.merged_short += grading::merge_short(options_.min_segment_mm, ch.tolerance, ref, w.pieces);
       grading::quantize_pieces(ch.quantum, nominal, w.pieces);
@@ -87,7 +102,9 @@ class PathGrader {
       st.out_of_tolerance_mm.min_segment += out_merge - out_ramp;
       stage_out_[c] = out_merge;
       double at_s = 0.0;
-      const double g = grading::steepest_gradient(ref, &at_s);
+      // A sampled field (no known jumps) steeper than the bisection resolves shows as steps.
+      const double g = grading::steepest_gradient(
+          ref, fitter_.known(c) == KnownJumps::None ? options_.sample_step_mm : 0.0, &at_s);
       if (g > st.steepest_gradient) {
         st.steepest_gradient = g;
         st.steepest_gradient_at = {in.index, geometry.machine_at(at_s)};
@@ -96,9 +113,20 @@ class PathGrader {
     }
     emit(in, path, geometry, out);
     account_emitted(in, geometry);
+    return true;
   }
 
+  /// The channel that spent the piece budget, if it is spent.
+  std::optional<std::size_t> over_budget_channel() const { return over_budget_; }
+
  private:
+  bool spend(std::size_t c, std::size_t pieces) {
+    if (pieces_made_.fetch_add(pieces, std::memory_order_relaxed) + pieces <= options_.max_pieces)
+      return true;
+    over_budget_ = c;
+    return false;
+  }
+
   void record_stats(std::size_t c, const ChannelWork& w) {
     ChannelGradeStats& st = stats_.channels[c];
     for (std::size_t i = 0; i < w.pieces.size(); ++i) {
@@ -204,6 +232,8 @@ class PathGrader {
 
   const GradeOptions& options_;
   std::span<const double> tolerances_;
+  std::atomic<std::size_t>& pieces_made_;
+  std::optional<std::size_t> over_budget_;
   const ChannelSchema& schema_;
   LayerStats& stats_;
   grading::PieceFitter fitter_;
@@ -230,10 +260,12 @@ void copy_path(const LayerToolpaths& in, const Path& path, LayerToolpaths& out) 
 }
 
 /// Grades layer `in` into `out` and fills its stats. Returns false when it only copied the layer
-/// (nothing graded, or `cancelled`).
+/// (nothing graded, or `cancelled`). Sets `over_budget` to the channel that spent the grade's
+/// piece budget, if one did (the layer is then incomplete).
 bool grade_layer(const Toolpaths& paths, const LayerToolpaths& in, const GradeOptions& options,
                  std::span<const double> tolerances, ChannelSampler* sampler, bool cancelled,
-                 LayerToolpaths& out, LayerStats& st) {
+                 std::atomic<std::size_t>& pieces_made, LayerToolpaths& out, LayerStats& st,
+                 std::optional<std::size_t>& over_budget) {
   const std::size_t nc = options.channels.size();
   st.channels.assign(nc, ChannelGradeStats{});
   for (auto& ch : st.channels) {
@@ -249,14 +281,15 @@ bool grade_layer(const Toolpaths& paths, const LayerToolpaths& in, const GradeOp
     out = in;
     return false;
   }
-  PathGrader grader(options, tolerances, paths.channels, *sampler, st);
+  PathGrader grader(options, tolerances, paths.channels, *sampler, st, pieces_made);
   for (const Path& p : in.paths) {
     if ((p.kind == PathKind::Travel && !options.grade_travel) || p.count < 2) {
       copy_path(in, p, out);
       st.segments_in += p.segment_count();
       st.segments_out += p.segment_count();
-    } else {
-      grader.grade(in, p, paths.to_machine, out);
+    } else if (!grader.grade(in, p, paths.to_machine, out)) {
+      over_budget = grader.over_budget_channel();
+      return true;
     }
   }
   return true;
@@ -342,14 +375,18 @@ Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
   const std::size_t nc = options.channels.size();
   std::atomic<std::size_t> done{0};
   std::atomic<bool> cancelled{false};
+  std::atomic<std::size_t> pieces_made{0};
+  std::vector<std::optional<std::size_t>> over_budget(paths.layers.size());
 
   for_each_range(
       paths.layers.size(),
       [&](std::size_t begin, std::size_t end) {
         std::unique_ptr<ChannelSampler> sampler = nc > 0 ? make_sampler() : nullptr;
         for (std::size_t li = begin; li < end; ++li) {
-          if (!grade_layer(paths, paths.layers[li], fit, tolerances, sampler.get(),
-                           cancelled.load(std::memory_order_relaxed), out.layers[li], stats[li]))
+          const bool stop = cancelled.load(std::memory_order_relaxed) ||
+                            pieces_made.load(std::memory_order_relaxed) > options.max_pieces;
+          if (!grade_layer(paths, paths.layers[li], fit, tolerances, sampler.get(), stop,
+                           pieces_made, out.layers[li], stats[li], over_budget[li]))
             continue;
           const std::size_t n = ++done;
           if (!report_progress(progress, "grading", static_cast<double>(n) / paths.layers.size()))
@@ -359,6 +396,18 @@ Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
       ExecutionPolicy::Par, 1);
   // A cancelled grade has no result: half-graded layers must not reach a writer.
   if (cancelled) throw Cancelled("grading");
+  // Nor has one over its budget; the first layer (in order) that hit it names the channel.
+  if (pieces_made.load() > options.max_pieces) {
+    std::size_t channel = 0;
+    for (const auto& c : over_budget)
+      if (c) {
+        channel = *c;
+        break;
+      }
+    throw GradeBudgetExceeded(channel, options.max_pieces,
+                              "grading would make more than " +
+                                  std::to_string(options.max_pieces) + " pieces");
+  }
   if (report) *report = reduce_report(stats, nc);
   return out;
 }

@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "core/error.hpp"
 #include "core/geometry.hpp"
 #include "core/progress.hpp"
 #include "engine/toolpath.hpp"
@@ -89,6 +90,23 @@ struct GradeOptions {
   double locate_tolerance_mm = 1e-3; ///< precision of a located jump
   double min_segment_mm = 0.0;       ///< shortest constant piece (controller resolution)
   bool grade_travel = false;         ///< travel paths are never graded unless set
+  /// Most constant pieces the grade may make, over all channels and layers (each becomes at
+  /// least one point of the output); past it grade_toolpaths throws GradeBudgetExceeded.
+  std::size_t max_pieces = 10'000'000;
+};
+
+/// The grade would make more than GradeOptions::max_pieces pieces (e.g. a tolerance of 1e-9,
+/// or set-point ramps of a million steps): refused before the pieces are made.
+class GradeBudgetExceeded : public Error {
+ public:
+  GradeBudgetExceeded(std::size_t channel, std::size_t limit, const std::string& message)
+      : Error(message), channel_(channel), limit_(limit) {}
+  std::size_t channel() const { return channel_; }  ///< index into GradeOptions::channels
+  std::size_t limit() const { return limit_; }
+
+ private:
+  std::size_t channel_;
+  std::size_t limit_;
 };
 
 /// Path length out of tolerance, by the step that put it there. Measured after each step in

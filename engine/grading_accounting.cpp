@@ -103,15 +103,35 @@ Deviation measure_deviation(const Reference& ref, std::span<const Piece> pieces,
   return d;
 }
 
-double steepest_gradient(const Reference& ref, double* at_s) {
+double steepest_gradient(const Reference& ref, double window_mm, double* at_s) {
   double g = 0.0;
-  for (const RefSegment& r : ref.segments()) {
-    if (!r.linear() || !(r.s1 > r.s0)) continue;
-    const double slope = std::fabs(r.v1 - r.v0) / (r.s1 - r.s0);
+  const auto raise = [&](double slope, double s) {
     if (slope > g) {
       g = slope;
-      if (at_s) *at_s = 0.5 * (r.s0 + r.s1);
+      if (at_s) *at_s = s;
     }
+  };
+  const auto segs = ref.segments();
+  for (const RefSegment& r : segs)
+    if (r.linear() && r.s1 > r.s0) raise(std::fabs(r.v1 - r.v0) / (r.s1 - r.s0), 0.5 * (r.s0 + r.s1));
+  if (!(window_mm > 0.0) || segs.empty()) return g;
+  const double total = segs.back().s1;
+  const auto value_at = [&](double s) {
+    const RefSegment& r = segs[std::min(ref.find(s), segs.size() - 1)];
+    const double len = r.s1 - r.s0;
+    return len > 0.0 ? r.v0 + (r.v1 - r.v0) * std::clamp((s - r.s0) / len, 0.0, 1.0) : r.v0;
+  };
+  std::size_t k = 0;
+  for (double w0 = 0.0; w0 < total; w0 += window_mm) {
+    const double w1 = std::min(total, w0 + window_mm);
+    // The largest step strictly inside the window.
+    double biggest = 0.0;
+    while (k + 1 < segs.size() && segs[k].s1 <= w0) ++k;
+    for (std::size_t j = k; j + 1 < segs.size() && segs[j].s1 < w1; ++j)
+      biggest = std::max(biggest, std::fabs(segs[j + 1].v0 - segs[j].v1));
+    const double change = std::fabs(value_at(w1) - value_at(w0));
+    if (change > 0.0 && biggest <= 0.5 * change && w1 > w0)
+      raise(change / (w1 - w0), 0.5 * (w0 + w1));
   }
   return g;
 }

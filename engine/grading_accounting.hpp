@@ -66,7 +66,10 @@ Deviation measure_deviation(const Reference& ref, std::span<const Piece> pieces,
 /// difference over a stretch of length len).
 double length_within(double d0, double d1, double len, double bound);
 
-/// Steepest |dv/ds| of the reference's linear stretches (units per mm), and where it is.
-double steepest_gradient(const Reference& ref, double* at_s = nullptr);
+/// Steepest |dv/ds| of the reference (units per mm), and where it is: over its linear
+/// stretches and, when `window_mm` > 0, over consecutive windows of that length whose change
+/// is not mostly one step (a sampled field steeper than the bisection resolves shows as many
+/// small steps; a jump, as one step, is not a gradient). Pass the sampling step.
+double steepest_gradient(const Reference& ref, double window_mm = 0.0, double* at_s = nullptr);
 
 }  // namespace vgrade::grading

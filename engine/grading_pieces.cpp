@@ -42,8 +42,48 @@ void apply_lead(const GradedChannel& ch, std::span<const double> cumulative,
   pieces.swap(kept);
 }
 
-void apply_ramp(const GradedChannel& ch, double min_segment_mm, std::vector<Piece>& pieces) {
-  if (ch.ramp_mm <= 0.0 || pieces.size() < 2) return;
+namespace {
+
+/// Half the ramp's length around the end of piece i, and its number of steps (1: none).
+struct RampShape {
+  double half = 0.0;
+  int steps = 1;
+};
+
+RampShape ramp_shape(const GradedChannel& ch, double min_segment_mm, const std::vector<Piece>& in,
+                     std::size_t i, double start) {
+  if (i + 1 == in.size() || !in[i].jump_end) return {};
+  const Piece& p = in[i];
+  const double half =
+      std::min({0.5 * ch.ramp_mm, 0.5 * (p.s1 - start), 0.5 * (in[i + 1].s1 - p.s1)});
+  if (!(half > 0.0)) return {};
+  const double delta = in[i + 1].value - p.value;
+  double wanted = std::max(1.0, std::ceil(std::fabs(delta) / (2.0 * ch.tolerance)));
+  // The steps − 1 intermediate pieces must each last longer than min_segment_mm, or
+  // merge_short would take the ramp away again: fewer, taller steps where the controller
+  // cannot do more. (Strictly longer: a step exactly min_segment_mm long can come out a
+  // rounding unit short.)
+  if (min_segment_mm > 0.0)
+    wanted = std::min(wanted, std::floor(2.0 * half / min_segment_mm * (1.0 - 1e-9)) + 1.0);
+  return {half, static_cast<int>(std::clamp(wanted, 1.0, 1e6))};
+}
+
+}  // namespace
+
+bool apply_ramp(const GradedChannel& ch, double min_segment_mm, std::size_t max_pieces,
+                std::vector<Piece>& pieces) {
+  if (ch.ramp_mm <= 0.0 || pieces.size() < 2) return true;
+  // Count first: a ramp of 1e6 steps per jump must be refused, not built.
+  {
+    std::size_t count = 0;
+    double start = pieces.front().s0;
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      const RampShape r = ramp_shape(ch, min_segment_mm, pieces, i, start);
+      count += r.steps >= 2 ? static_cast<std::size_t>(r.steps) : 1;
+      if (count > max_pieces) return false;
+      start = r.steps >= 2 ? pieces[i].s1 + r.half : pieces[i].s1;
+    }
+  }
   const std::vector<Piece>& in = pieces;
   std::vector<Piece> out;
   out.reserve(in.size() * 4);
@@ -51,37 +91,28 @@ void apply_ramp(const GradedChannel& ch, double min_segment_mm, std::vector<Piec
   for (std::size_t i = 0; i < in.size(); ++i) {
     Piece p = in[i];
     p.s0 = next_start;
-    const bool last = i + 1 == in.size();
-    const double half =
-        last ? 0.0 : std::min({0.5 * ch.ramp_mm, 0.5 * (p.s1 - p.s0), 0.5 * (in[i + 1].s1 - p.s1)});
-    const double delta = last ? 0.0 : in[i + 1].value - p.value;
-    double wanted = std::max(1.0, std::ceil(std::fabs(delta) / (2.0 * ch.tolerance)));
-    // The steps − 1 intermediate pieces must each last longer than min_segment_mm, or
-    // merge_short would take the ramp away again: fewer, taller steps where the controller
-    // cannot do more. (Strictly longer: a step exactly min_segment_mm long can come out a
-    // rounding unit short.)
-    if (min_segment_mm > 0.0 && half > 0.0)
-      wanted = std::min(wanted, std::floor(2.0 * half / min_segment_mm * (1.0 - 1e-9)) + 1.0);
-    const int steps = static_cast<int>(std::clamp(wanted, 1.0, 1e6));
-    if (last || !p.jump_end || half <= 0.0 || steps < 2) {
+    const RampShape r = ramp_shape(ch, min_segment_mm, in, i, p.s0);
+    if (r.steps < 2) {
       out.push_back(p);
       next_start = p.s1;
       continue;
     }
+    const double delta = in[i + 1].value - p.value;
     const double b = p.s1;
-    p.s1 = b - half;
+    p.s1 = b - r.half;
     out.push_back(p);
-    const double step_len = 2.0 * half / (steps - 1);
-    for (int k = 1; k < steps; ++k) {
-      Piece r;
-      r.s0 = b - half + (k - 1) * step_len;
-      r.s1 = b - half + k * step_len;
-      r.value = p.value + delta * k / steps;
-      out.push_back(r);
+    const double step_len = 2.0 * r.half / (r.steps - 1);
+    for (int k = 1; k < r.steps; ++k) {
+      Piece q;
+      q.s0 = b - r.half + (k - 1) * step_len;
+      q.s1 = b - r.half + k * step_len;
+      q.value = p.value + delta * k / r.steps;
+      out.push_back(q);
     }
-    next_start = b + half;
+    next_start = b + r.half;
   }
   pieces.swap(out);
+  return true;
 }
 
 void merge_equal_neighbours(std::vector<Piece>& pieces) {

@@ -28,7 +28,9 @@ void apply_lead(const GradedChannel& ch, std::span<const double> cumulative,
 /// Replaces each located jump by a staircase over ramp_mm (at most half of either
 /// neighbouring piece), with steps no larger than twice the tolerance, or fewer and taller
 /// where `min_segment_mm` leaves no room for so many.
-void apply_ramp(const GradedChannel& ch, double min_segment_mm, std::vector<Piece>& pieces);
+/// Returns false, leaving `pieces` as they were, when that would make more than `max_pieces`.
+bool apply_ramp(const GradedChannel& ch, double min_segment_mm, std::size_t max_pieces,
+                std::vector<Piece>& pieces);
 
 /// Joins neighbours with equal values into one piece (the later one's end and jump_end).
 void merge_equal_neighbours(std::vector<Piece>& pieces);

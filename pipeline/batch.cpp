@@ -1,4 +1,5 @@
 #include "pipeline/batch.hpp"
+#include "pipeline/results_table.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -259,6 +260,12 @@ std::string manifest_name(const Shard& shard) {
          ".json";
 }
 
+std::string results_name(const Shard& shard) {
+  if (shard.count <= 1) return "results.csv";
+  return "results.shard-" + std::to_string(shard.index) + "-of-" + std::to_string(shard.count) +
+         ".csv";
+}
+
 std::string variant_input_hash(const std::string& job_text, const Job& job,
                                const std::string& salt) {
   return input_hash_with(job_text, job, salt, nullptr);
@@ -315,8 +322,10 @@ BatchResult run_batch(const Sweep& sweep, const BatchOptions& options) {
   }
   result.cache = cache.stats();
   result.manifest = options.output_dir / manifest_name(options.shard);
-  write_file_atomically(result.manifest,
-                        manifest_text(sweep, options.shard, result.records, nullptr));
+  const std::string manifest = manifest_text(sweep, options.shard, result.records, nullptr);
+  write_file_atomically(result.manifest, manifest);
+  result.results = options.output_dir / results_name(options.shard);
+  write_file_atomically(result.results, results_csv(Json::parse(manifest), options.output_dir));
   return result;
 }
 
@@ -435,6 +444,8 @@ MergeResult merge_shard_manifests(const fs::path& output_dir) {
   const Json out = merged_manifest(first, by_index, mr);
   mr.manifest = output_dir / "manifest.json";
   write_file_atomically(mr.manifest, out.dump(2) + "\n");
+  mr.results = output_dir / "results.csv";
+  write_file_atomically(mr.results, results_csv(out, output_dir));
   return mr;
 }
 

@@ -85,6 +85,7 @@ struct BatchResult {
   std::size_t ok = 0, failed = 0, skipped = 0;
   std::size_t refused_strict = 0;  ///< of the failed: refused under strict for warnings
   std::filesystem::path manifest;  ///< manifest.json or manifest.shard-I-of-N.json
+  std::filesystem::path results;   ///< results.csv or results.shard-I-of-N.csv
   JobCache::Stats cache;
   double elapsed_s = 0.0;
 };
@@ -100,6 +101,8 @@ std::string variant_input_hash(const std::string& job_text, const io::Job& job,
 
 /// "manifest.json" for a single shard, else "manifest.shard-I-of-N.json".
 std::string manifest_name(const Shard& shard);
+/// "results.csv", or "results.shard-I-of-N.csv" for a shard of more than one.
+std::string results_name(const Shard& shard);
 
 struct MergeResult {
   std::size_t total = 0;   ///< variants in the sweep
@@ -108,6 +111,7 @@ struct MergeResult {
   std::vector<std::size_t> missing;  ///< indices not in any shard manifest
   std::vector<std::filesystem::path> shard_files;
   std::filesystem::path manifest;
+  std::filesystem::path results;  ///< results.csv (pipeline/results_table.hpp)
 };
 
 /// Joins OUTDIR/manifest.shard-*-of-N.json into OUTDIR/manifest.json (variants by index, the

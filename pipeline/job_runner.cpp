@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "core/error.hpp"
+#include "core/format.hpp"
 #include "core/hash.hpp"
 #include "engine/grading.hpp"
 #include "engine/path_planner.hpp"
@@ -201,10 +202,24 @@ Toolpaths grade_build(const Job& job, const Toolpaths& planned,
   go.sample_step_mm = std::max(1e-3, 0.5 * finest);
   go.min_segment_mm = job.process.min_segment_mm;
   go.locate_tolerance_mm = std::min(1e-3, 0.01 * finest);
-  return grade_toolpaths(
-      planned, go,
-      [&field_set, map] { return std::make_unique<FieldSetSampler>(field_set, map); }, report,
-      progress);
+  try {
+    return grade_toolpaths(
+        planned, go,
+        [&field_set, map] { return std::make_unique<FieldSetSampler>(field_set, map); }, report,
+        progress);
+  } catch (const GradeBudgetExceeded& e) {
+    const std::size_t c = graded_job_channels(job).at(e.channel());
+    const fields::ChannelSpec& spec = job.channels[c];
+    throw InputError(job.source.string(), "channels." + spec.name + ".tolerance",
+                     "grading channel '" + spec.name + "' would make more than " +
+                         std::to_string(e.limit()) + " constant pieces (tolerance " +
+                         format_fixed(spec.tolerance, 9) + ", process.min_segment_mm " +
+                         format_fixed(job.process.min_segment_mm, 9) +
+                         ", process.setpoint_ramp_mm " +
+                         format_fixed(job.process.setpoint_ramp_mm, 3) +
+                         "): raise the tolerance or min_segment_mm (each piece becomes a point "
+                         "of the G-code)");
+  }
 }
 
 double modulated_length_mm(const Job& job, const Toolpaths& graded) {

@@ -66,7 +66,7 @@ void merge(const BatchArgs& args, Context& ctx) {
       if (m.missing.size() > 50) out += " ...";
       out += "\n";
     }
-    out += "  wrote " + m.manifest.string() + "\n";
+    out += "  wrote " + m.manifest.string() + "\n  wrote " + m.results.string() + "\n";
     std::fputs(out.c_str(), stdout);
   }
   ctx.exit_code = (m.failed > 0 || !m.missing.empty()) ? 1 : 0;
@@ -139,7 +139,7 @@ void run(const BatchArgs& args, Context& ctx) {
     for (const pipeline::VariantRecord& v : r.records)
       if (v.status == pipeline::VariantStatus::Failed)
         out += "  failed " + std::to_string(v.index) + " " + v.id + ": " + v.error + "\n";
-    out += "  wrote " + r.manifest.string() + "\n";
+    out += "  wrote " + r.manifest.string() + "\n  wrote " + r.results.string() + "\n";
     std::fputs(out.c_str(), stdout);
   }
   ctx.exit_code = r.refused_strict > 0 ? 2 : r.failed > 0 ? 1 : 0;
@@ -152,7 +152,8 @@ void add_batch_command(CLI::App& app, Context& ctx) {
   CLI::App* cmd = app.add_subcommand(
       "batch",
       "Run every variant of a sweep file (a base job plus axes of overrides, see docs/batch.md)\n"
-      "into OUTDIR/<id>/ and record them in OUTDIR/manifest.json. Exit code 1 if a variant\n"
+      "into OUTDIR/<id>/ and record them in OUTDIR/manifest.json and OUTDIR/results.csv (one row\n"
+      "per variant: its parameters and report figures). Exit code 1 if a variant\n"
       "failed, 2 for a bad sweep file (or, with --strict, a variant with warnings). Reruns skip\n"
       "variants whose inputs did not change.");
   cmd->add_option("sweep", args->sweep, "Sweep file (JSON)");
@@ -163,7 +164,7 @@ void add_batch_command(CLI::App& app, Context& ctx) {
                   "Run shard I of N (variants with index % N == I, 0-based); default from "
                   "SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT when set");
   cmd->add_option("--merge", args->merge_dir,
-                  "Join OUTDIR/manifest.shard-*-of-N.json into OUTDIR/manifest.json");
+                  "Join OUTDIR/manifest.shard-*-of-N.json into OUTDIR/manifest.json and results.csv");
   cmd->add_flag("--progress", args->progress, "Show progress even when stderr is not a terminal");
   cmd->add_flag("--no-cache", args->no_cache,
                 "Do not share loaded meshes, field sets and distance grids between variants");

@@ -81,7 +81,7 @@ TEST_CASE("deviation is measured exactly against a linear reference", "[engine][
   CHECK(d.within_2x_mm == Approx(4.0));
   CHECK(d.max == Approx(5.0));
   double at = -1;
-  CHECK(steepest_gradient(ref, &at) == Approx(1.0));
+  CHECK(steepest_gradient(ref, 0.0, &at) == Approx(1.0));
   CHECK(at == Approx(5.0));
 }
 
@@ -219,4 +219,41 @@ TEST_CASE("lead is accounted as the cause of the path it moves off the field",
   // The jump is located to 1e-3 mm.
   CHECK(s.max_deviation_at.point.x >= 13.0 - 2e-3);
   CHECK(s.max_deviation_at.point.x <= 15.0 + 2e-3);
+}
+
+TEST_CASE("the steepest gradient is found where the bisection resolves the field as steps",
+          "[engine][grading]") {
+  // 100 per mm with a tolerance of 0.01: neighbours 1e-3 mm apart still differ by 0.1, so the
+  // grader sees steps; the windowed estimate still finds the slope. A jump is no gradient.
+  const auto ramp = [](double x) { return 100.0 * std::clamp(x - 10.0, 0.0, 5.0); };
+  const auto jump = [](double x) { return x < 10.0 ? 0.0 : 5.0; };
+  const Toolpaths tp = straight_path(30.0, 0.0);
+  GradeOptions opt;
+  GradedChannel ch;
+  ch.tolerance = 0.01;
+  opt.channels = {ch};
+  opt.sample_step_mm = 0.1;
+  GradeReport a, b;
+  grade_toolpaths(tp, opt, function_factory(ramp), &a);
+  grade_toolpaths(tp, opt, function_factory(jump), &b);
+  CHECK(a.channels[0].steepest_gradient == Approx(100.0).epsilon(0.05));
+  CHECK(b.channels[0].steepest_gradient == 0.0);
+}
+
+TEST_CASE("a grade past its piece budget is refused, ramps counted before they are built",
+          "[engine][grading]") {
+  const auto steps = [](double x) { return std::floor(x); };  // a jump every mm
+  const Toolpaths tp = straight_path(30.0, 0.0);
+  GradeOptions opt;
+  GradedChannel ch;
+  ch.tolerance = 1e-9;
+  ch.ramp_mm = 1000.0;  // a million steps per jump
+  opt.channels = {ch};
+  opt.max_pieces = 100000;
+  CHECK_THROWS_AS(grade_toolpaths(tp, opt, function_factory(steps)), GradeBudgetExceeded);
+  opt.channels[0].ramp_mm = 0.0;
+  opt.channels[0].tolerance = 0.1;
+  CHECK_NOTHROW(grade_toolpaths(tp, opt, function_factory(steps)));
+  opt.max_pieces = 10;  // 30 pieces needed
+  CHECK_THROWS_AS(grade_toolpaths(tp, opt, function_factory(steps)), GradeBudgetExceeded);
 }

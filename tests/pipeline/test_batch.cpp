@@ -308,3 +308,52 @@ TEST_CASE("leftovers of an interrupted run are replaced, never taken as done", "
   CHECK(vgrade::read_file(out / id2 / "report.json") != "{}");
   CHECK(fs::is_regular_file(out / id2 / ".input-hash"));
 }
+
+TEST_CASE("results.csv holds one row per variant with its parameters and report figures",
+          "[batch]") {
+  const fs::path dir = test::scratch_dir("batch_results");
+  // A bad value in one variant: its row keeps the parameters and the error, no figures.
+  const io::Sweep sweep = write_and_load(
+      dir, cube_sweep(R"(, {"path": "process.min_segment_mm", "values": [0.15, -1]})"));
+  REQUIRE(sweep.variants.size() == 12);
+  const fs::path out = dir / "out";
+  const pipeline::BatchResult r = pipeline::run_batch(sweep, options_for(out));
+  CHECK(r.results == out / "results.csv");
+  std::istringstream csv(vgrade::read_file(out / "results.csv"));
+  std::string line;
+  std::getline(csv, line);
+  CHECK(line ==
+        "index,id,status,channels.power_w.fields[0].value_from,fields.voxel_mm,"
+        "process.layer_height_mm,process.min_segment_mm,layers,"
+        "deposition_length_mm,power_w.modulated_length_mm,power_w.modulated_fraction,"
+        "power_w.within_tolerance_fraction,power_w.max_deviation,warnings,error,total_s");
+  const nlohmann::json manifest = read_json(out / "manifest.json");
+  std::size_t rows = 0;
+  while (std::getline(csv, line)) {
+    // Cells split on commas outside quotes.
+    std::vector<std::string> cells{""};
+    bool quoted = false;
+    for (char c : line) {
+      if (c == '"') quoted = !quoted;
+      else if (c == ',' && !quoted) cells.emplace_back();
+      else cells.back() += c;
+    }
+    REQUIRE(cells.size() == 16);
+    const nlohmann::json& v = manifest["variants"][rows];
+    CHECK(cells[0] == std::to_string(v["index"].get<int>()));
+    CHECK(cells[1] == v["id"].get<std::string>());
+    CHECK(cells[2] == v["status"].get<std::string>());
+    if (v["status"] == "ok") {
+      const nlohmann::json report = read_json(out / v["id"].get<std::string>() / "report.json");
+      CHECK(std::stod(cells[7]) == report["layers"].get<double>());
+      CHECK(std::stod(cells[11]) ==
+            Approx(report["channels"]["power_w"]["grading"]["within_tolerance_fraction"].get<double>()));
+      CHECK(cells[14].empty());
+    } else {
+      CHECK(cells[7].empty());
+      CHECK(cells[14].find("min_segment_mm") != std::string::npos);
+    }
+    ++rows;
+  }
+  CHECK(rows == 12);
+}
