@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <functional>
@@ -7,12 +8,12 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "core/parallel.hpp"
-#include "engine/placement.hpp"
 #include "io/gcode_writer.hpp"
 #include "io/mesh_writer.hpp"
 #include "pipeline/job_runner.hpp"
 #include "pipeline/run_report.hpp"
 #include "render/png_writer.hpp"
+#include "render/emboss_map.hpp"
 #include "render/toolpath_preview.hpp"
 
 namespace vgrade::pipeline {
@@ -25,23 +26,39 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// Projection axes for the emboss map of a child: the plane of the child's flat face, seen
-/// from outside the build part (right × up points at the viewer), with `up` kept upright.
-std::pair<Vec3, Vec3> emboss_axes(const TriangleMesh& child, const BBox3& build_box, Vec3 up) {
-  Vec3 n = largest_flat_face(child).normal;
-  if (length(n) == 0.0) n = {0, -1, 0};
-  const BBox3 cb = child.bbox();
-  const Vec3 child_centre = (cb.min + cb.max) * 0.5;
-  const Vec3 build_centre = (build_box.min + build_box.max) * 0.5;
-  if (dot(n, child_centre - build_centre) < 0) n = n * -1.0;  // outward, towards the viewer
-  up = normalized(up);
-  Vec3 u = cross(up, n);
-  if (length(u) < 1e-6) return {{1, 0, 0}, {0, 1, 0}};
-  u = normalized(u);
-  Vec3 v = normalized(cross(n, u));
-  if (dot(v, up) < 0) v = v * -1.0;
-  if (dot(cross(u, v), n) < 0) u = u * -1.0;
-  return {u, v};
+/// True when a field of `channel` reads part `part`: a region or ramp on it, or an expression
+/// naming `d_<part>`.
+bool channel_reads_part(const fields::ChannelSpec& channel, const std::string& part) {
+  const std::string distance = "d_" + part;
+  auto identifier_char = [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
+  };
+  for (const fields::FieldSpec& f : channel.fields) {
+    if (const auto* r = std::get_if<fields::RegionField>(&f.kind); r && r->mesh == part)
+      return true;
+    if (const auto* r = std::get_if<fields::RampField>(&f.kind); r && r->mesh == part)
+      return true;
+    if (const auto* e = std::get_if<fields::ExpressionField>(&f.kind))
+      for (std::size_t at = e->expression.find(distance); at != std::string::npos;
+           at = e->expression.find(distance, at + 1)) {
+        const std::size_t end = at + distance.size();
+        if ((at == 0 || !identifier_char(e->expression[at - 1])) &&
+            (end == e->expression.size() || !identifier_char(e->expression[end])))
+          return true;
+      }
+  }
+  return false;
+}
+
+/// The part a child is seen on: the part it is placed onto, else its parent, else the build.
+std::size_t parent_index(const io::Job& job, std::size_t part, std::size_t build_index) {
+  const io::Part& p = job.parts[part];
+  for (const std::string& name : {p.place ? p.place->onto : std::string(), p.parent}) {
+    if (name.empty()) continue;
+    const int k = job.find_part(name);
+    if (k >= 0 && static_cast<std::size_t>(k) != part) return static_cast<std::size_t>(k);
+  }
+  return build_index;
 }
 
 /// One output file, rendered in memory.
@@ -52,12 +69,13 @@ struct Render {
 };
 
 /// Layer previews (evenly spread, coloured by the first graded channel, else by path kind) and
-/// one emboss map per child part (or one along -Y when grading has no child).
-void add_preview_renders(const JobResult& result, const RunOptions& options,
+/// one emboss map per child or settings part that a graded channel reads, coloured by the
+/// first such channel and seen from outside the part it sits on (render/emboss_map.hpp). A job
+/// whose graded channels read no child writes no emboss map.
+void add_preview_renders(const io::Job& job, const JobResult& result, const RunOptions& options,
                          std::vector<Render>& renders) {
   const Toolpaths& graded = result.graded;
   const std::vector<PlacedPart>& parts = result.parts;
-  const PlacedPart& build = parts[result.build_index];
   int colour_channel = -1;
   if (!result.graded_channels.empty())
     colour_channel = graded.channels.index_of(result.graded_channels.front());
@@ -76,27 +94,31 @@ void add_preview_renders(const JobResult& result, const RunOptions& options,
                              render::render_layer_preview(graded, layer, po).image());
                        }});
   }
-  if (colour_channel < 0) return;
-  const auto emboss_map = [&](const std::string& file, Vec3 u, Vec3 v, std::string title) {
-    render::PreviewOptions po;
-    po.width_px = 1100;
-    po.height_px = 900;
-    po.title = std::move(title);
-    const auto channel = static_cast<std::size_t>(colour_channel);
-    renders.push_back({file, 2, [&graded, channel, u, v, po] {
+  const Vec3 build_up = result.stack.to_machine.apply_linear({0, 0, 1});
+  for (std::size_t k = 0; k < parts.size() && k < job.parts.size(); ++k) {
+    const PlacedPart& p = parts[k];
+    if (p.role != io::PartRole::Child && p.role != io::PartRole::Settings) continue;
+    const fields::ChannelSpec* spec = nullptr;
+    int channel = -1;
+    for (const std::string& name : result.graded_channels)
+      for (const fields::ChannelSpec& c : job.channels)
+        if (!spec && c.name == name && channel_reads_part(c, p.name)) {
+          spec = &c;
+          channel = graded.channels.index_of(name);
+        }
+    if (!spec || channel < 0) continue;
+    const PlacedPart& parent = parts[parent_index(job, k, result.build_index)];
+    const render::EmbossView view =
+        render::emboss_view(parent.mesh, p.mesh, build_up, job.process.bead_width_mm);
+    render::EmbossMapOptions mo;
+    mo.title = p.name + ", seen from " + render::side_name(view.normal) + " (outside)";
+    mo.legend_label = spec->unit.empty() ? spec->name : spec->name + " (" + spec->unit + ")";
+    const auto c = static_cast<std::size_t>(channel);
+    renders.push_back({"previews/emboss_map_" + p.name + ".png", 2, [&graded, c, view, mo] {
                          return render::encode_png(
-                             render::render_emboss_map(graded, channel, u, v, po).image());
+                             render::render_emboss_map(graded, c, view, mo).canvas.image());
                        }});
-  };
-  bool any = false;
-  for (const PlacedPart& p : parts) {
-    if (p.role != io::PartRole::Child) continue;
-    any = true;
-    const auto [u, v] =
-        emboss_axes(p.mesh, build.mesh.bbox(), result.stack.to_machine.apply_linear({0, 0, 1}));
-    emboss_map("previews/emboss_map_" + p.name + ".png", u, v, "EMBOSS MAP: " + p.name);
   }
-  if (!any) emboss_map("previews/emboss_map.png", {1, 0, 0}, {0, 0, 1}, "");
 }
 
 /// Renders every file in parallel, each into its own slot, the costliest first.
@@ -148,7 +170,7 @@ void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& 
   if (result.fields) ri.fields = &result.fields->report();
   if (!result.clipping.parts.empty()) ri.clipping = &result.clipping;
   renders.push_back({"report.json", 0, [&, ri] { return run_report_json(ri); }});
-  if (options.previews) add_preview_renders(result, options, renders);
+  if (options.previews) add_preview_renders(job, result, options, renders);
   const auto files = render_all(renders);
 
   std::error_code ec;

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include "core/format.hpp"
+#include "render/axes.hpp"
 
 namespace vgrade::render {
 
@@ -72,6 +74,32 @@ std::string tick_label(const ColorScale& scale, double v, int decimals) {
   return s;
 }
 
+// The labelled values of a legend and their decimals.
+struct LegendTicks {
+  std::vector<double> values;
+  std::vector<double> positions;  // 0 = min (bottom), 1 = max (top)
+  int decimals = 2;
+};
+
+LegendTicks legend_ticks(const ColorScale& scale, const LegendOptions& options) {
+  LegendTicks t;
+  const int ticks = std::max(options.ticks, 2);
+  if (options.round_ticks) {
+    const Ticks nice = nice_ticks(scale.min_value, scale.max_value, ticks);
+    t.values = nice.values;
+    for (double v : nice.values) t.positions.push_back(scale.position(v));
+    t.decimals = nice.decimals;
+    return t;
+  }
+  t.decimals = options.decimals;
+  for (int i = 0; i < ticks; ++i) {
+    const double f = static_cast<double>(i) / (ticks - 1);
+    t.values.push_back(scale.min_value + (scale.max_value - scale.min_value) * f);
+    t.positions.push_back(f);
+  }
+  return t;
+}
+
 // Tick mark from the bar's right edge, then a gap, then the label.
 constexpr int kTickLength = 3;
 constexpr int kLabelOffset = kTickLength + 4;
@@ -103,13 +131,11 @@ ColorScale signed_distance_scale(double max_abs_mm) {
 }
 
 int legend_width_px(const ColorScale& scale, const LegendOptions& options) {
-  const int ticks = std::max(options.ticks, 2);
+  const LegendTicks ticks = legend_ticks(scale, options);
   int widest = 0;
-  for (int i = 0; i < ticks; ++i) {
-    const double v = scale.min_value + (scale.max_value - scale.min_value) * i / (ticks - 1);
+  for (double v : ticks.values)
     widest = std::max(
-        widest, Canvas::text_width(tick_label(scale, v, options.decimals), options.font_scale));
-  }
+        widest, Canvas::text_width(tick_label(scale, v, ticks.decimals), options.font_scale));
   const int bar_and_ticks = options.bar_width_px + kLabelOffset;
   return std::max(bar_and_ticks + widest, Canvas::text_width(options.label, options.font_scale));
 }
@@ -117,7 +143,6 @@ int legend_width_px(const ColorScale& scale, const LegendOptions& options) {
 void draw_legend(Canvas& canvas, int x, int y, int height_px, const ColorScale& scale,
                  const LegendOptions& options) {
   if (height_px < 2) return;
-  const int ticks = std::max(options.ticks, 2);
   const int fs = std::max(options.font_scale, 1);
   const int bar_w = std::max(options.bar_width_px, 1);
   // Row r (0 = top) shows the value at the centre of its span, top = max.
@@ -133,13 +158,14 @@ void draw_legend(Canvas& canvas, int x, int y, int height_px, const ColorScale& 
   canvas.fill_rect(x - 1, y - 1, x, y + height_px + 1, ink);
   canvas.fill_rect(x + bar_w, y - 1, x + bar_w + 1, y + height_px + 1, ink);
   const int glyph_h = Canvas::kGlyphHeight * fs;
-  for (int i = 0; i < ticks; ++i) {
-    const double t = static_cast<double>(i) / (ticks - 1);
-    const double v = scale.min_value + (scale.max_value - scale.min_value) * t;
+  const LegendTicks ticks = legend_ticks(scale, options);
+  for (std::size_t i = 0; i < ticks.values.size(); ++i) {
+    const double v = ticks.values[i];
+    const double t = ticks.positions[i];
     const int ty = y + static_cast<int>(std::lround((1.0 - t) * (height_px - 1)));
     canvas.fill_rect(x + bar_w + 1, ty, x + bar_w + 1 + kTickLength, ty + 1, ink);
     canvas.draw_text(x + bar_w + kLabelOffset, ty - glyph_h / 2,
-                     tick_label(scale, v, options.decimals), ink, fs);
+                     tick_label(scale, v, ticks.decimals), ink, fs);
   }
   if (!options.label.empty())
     canvas.draw_text(x, y - 3 - glyph_h - glyph_h / 2, options.label, ink, fs);

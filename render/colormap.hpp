@@ -43,6 +43,9 @@ struct LegendOptions {
   std::string label;  ///< drawn above the bar (e.g. "ESP" or "SDF MM"); may be empty
   int ticks = 5;      ///< labelled values, evenly spaced from min to max (>= 2)
   int decimals = 2;   ///< digits after the point of the tick labels
+  /// Instead: at most `ticks` round values (1, 2 or 5 × 10^k steps, render/axes.hpp) inside the
+  /// range, each with as many decimals as its step needs (`decimals` is then unused).
+  bool round_ticks = false;
   int bar_width_px = 14;
   int font_scale = 1;
   Rgb text_color{0, 0, 0};

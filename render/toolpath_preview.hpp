@@ -1,8 +1,7 @@
 #pragma once
 /// \file toolpath_preview.hpp
-/// Pictures of toolpaths: one layer seen from above with its paths coloured by a channel, and
-/// the "emboss map", every deposition segment projected onto a plane (the part's face) with
-/// modulated segments coloured by value, so a child shows as the picture it makes.
+/// Pictures of toolpaths: one layer seen from above with its paths coloured by a channel (the
+/// emboss map of a child is in render/emboss_map.hpp).
 
 #include <optional>
 #include <string>
@@ -26,13 +25,6 @@ struct PreviewOptions {
 /// as thin grey lines, with a legend when coloured by a channel.
 Canvas render_layer_preview(const Toolpaths& paths, std::size_t layer,
                             const PreviewOptions& options);
-
-/// The emboss map: every deposition segment in machine coordinates projected onto the plane
-/// spanned by `u_axis` (image right) and `v_axis` (image up), drawn one layer-height thick;
-/// segments at the channel's nominal in light grey, the others by value on top. The map
-/// shows where the modulated segments lie on the part's face.
-Canvas render_emboss_map(const Toolpaths& paths, std::size_t channel, Vec3 u_axis, Vec3 v_axis,
-                         const PreviewOptions& options);
 
 /// The range [min, max] of channel `channel` over all deposition segments.
 std::pair<double, double> channel_range(const Toolpaths& paths, std::size_t channel);

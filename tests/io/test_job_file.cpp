@@ -448,7 +448,7 @@ TEST_CASE("The example in docs/job-format.md parses against examples/emboss-wall
   CHECK(job.parts[1].role == io::PartRole::Child);
   REQUIRE(job.parts[1].place.has_value());
   CHECK(job.parts[1].place->onto == "wall");
-  CHECK(job.parts[1].place->embed_depth_mm == 1.0);
+  CHECK(job.parts[1].place->embed_depth_mm == 3.5);
   CHECK(*job.parts[1].place->ray_direction == Vec3{0, 1, 0});
   REQUIRE(job.channels.size() == 1);
   CHECK(job.channels[0].nominal == 1.0);
