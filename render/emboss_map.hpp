@@ -25,6 +25,7 @@
 #include "engine/toolpath.hpp"
 #include "render/colormap.hpp"
 #include "render/raster.hpp"
+#include "render/toolpath_preview.hpp"
 
 namespace vgrade::render {
 

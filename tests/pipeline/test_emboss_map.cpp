@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <array>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -87,8 +88,10 @@ Classified classify(const render::Image8& img, const render::ColorScale& scale, 
   const render::Rgb child_rgb = scale(child_value);
   std::vector<render::Rgb> ramp;
   for (int k = 1; k <= 40; ++k) ramp.push_back(scale(ramp_lo + (ramp_hi - ramp_lo) * k / 40.0));
+  // The legend bar at the right edge holds every colour of the scale: it is left out.
+  const int legend_x = img.width - 200;
   for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) {
+    for (int x = 0; x < legend_x; ++x) {
       const std::uint8_t* p = img.at(x, y);
       if (near_color(p, child_rgb, 24)) {
         c.child[static_cast<std::size_t>(y) * img.width + x] = 1;
@@ -136,10 +139,10 @@ TEST_CASE("emboss maps are seen from outside: an F on +X and on -X reads un-mirr
   // seen from +X with Z up that is +Y, seen from −X it is −Y.
   io::write_binary_stl(dir / "box.stl", test::make_box({0, 0, 0}, {40, 40, 30}), "box");
   io::write_binary_stl(dir / "f_pos.stl", f_mesh(1.5, 2.0, [](double x, double y, double z) {
-                         return Vec3{39.0 + z, 14.0 + x, 7.25 + y};
+                         return Vec3{39.0 + z, 14.0 + x, 7.1 + y};
                        }), "F on +X");
   io::write_binary_stl(dir / "f_neg.stl", f_mesh(1.5, 2.0, [](double x, double y, double z) {
-                         return Vec3{1.0 - z, 26.0 - x, 7.25 + y};
+                         return Vec3{1.0 - z, 26.0 - x, 7.1 + y};
                        }), "F on -X");
   const nlohmann::json job = {
       {"version", 1},

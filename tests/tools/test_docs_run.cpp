@@ -19,17 +19,19 @@
 //   report PATH OP NUMBER   the number at PATH in report.json (keys separated by '.', array
 //                           elements as [i]) compared with OP: = (within 1e-6), <, <=, >, >=.
 //   gcode WORD inside|outside PART OP NUMBER
-//                           every deposition move of the written G-code whose midpoint, lowered
-//                           by half its layer's ;HEIGHT: (the grader samples at mid-bead), lies
-//                           inside (outside) PART as placed (--export-meshes, exact ray-parity
-//                           test) has WORD OP NUMBER; moves shorter than 2 × the job's
-//                           process.min_segment_mm are skipped (the grader merges such pieces
-//                           into their neighbours by design), and at least one move must qualify,
-//                           so a doc that claims a value inside a part fails when nothing is there.
+//                           every deposition move of the written G-code whose start, midpoint
+//                           and end, lowered by half its layer's ;HEIGHT: (the grader samples at
+//                           mid-bead), all lie inside (outside) PART as placed (--export-meshes,
+//                           exact ray-parity test) has WORD OP NUMBER (a move that straddles the
+//                           surface, e.g. where the grader merged a piece shorter than
+//                           min_segment_mm into its neighbour, is not judged), and at least one
+//                           move must qualify, so a doc that claims a value inside a part fails
+//                           when nothing is there.
 // Anything else is a test failure: an unknown directive, a block without an annotation, a claim
 // without `run in`.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -261,9 +263,6 @@ void check_run_block(const DocBlock& b, const fs::path& scratch) {
   std::string gcode_file = name + ".gcode";
   if (job.contains("output") && job["output"].contains("gcode_file"))
     gcode_file = job["output"]["gcode_file"];
-  double min_segment = 0.2;
-  if (job.contains("process") && job["process"].contains("min_segment_mm"))
-    min_segment = job["process"]["min_segment_mm"];
   std::optional<io::GcodeProgram> program;
   for (const Claim& c : b.claims) {
     INFO(b.where << ": " << c.text);
@@ -284,9 +283,12 @@ void check_run_block(const DocBlock& b, const fs::path& scratch) {
     for (const io::GcodeLayer& layer : program->layers) {
       REQUIRE(std::isfinite(layer.height_mm));
       for (const io::GcodeMove& m : layer.moves) {
-        if (!m.deposition || m.length_mm() < 2.0 * min_segment) continue;
-        const Vec3 mid = (m.start + m.end) * 0.5 - Vec3{0, 0, 0.5 * layer.height_mm};
-        if (inside_mesh(part, mid) != c.inside) continue;
+        if (!m.deposition) continue;
+        const Vec3 down{0, 0, 0.5 * layer.height_mm};
+        if (inside_mesh(part, m.start - down) != c.inside ||
+            inside_mesh(part, (m.start + m.end) * 0.5 - down) != c.inside ||
+            inside_mesh(part, m.end - down) != c.inside)
+          continue;
         ++qualifying;
         const double v = m.values[static_cast<std::size_t>(w)];
         if (!compare(v, c.op, c.value) && failing++ == 0) first_bad = v;
