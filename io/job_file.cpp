@@ -8,9 +8,12 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "io/job_file_impl.hpp"
+#include "io/json_limits.hpp"
 #include "io/settings_reader.hpp"
 
-// The reader is split by phase: job_file_prescan.cpp (depth, duplicate keys, positions),
+// The reader is split by phase: job_file_prescan.cpp (depth, key counts, duplicate keys as
+// written, positions), io/json_limits.cpp (the same limits while nlohmann builds the document,
+// duplicates compared after unescaping, nothing after the value),
 // job_file_values.cpp (typed access), job_file_parts.cpp and job_file_channels.cpp (sections).
 
 namespace vgrade::io {
@@ -120,23 +123,15 @@ Job parse_job(std::string_view text, const std::string& source, const std::files
   if (text.size() > options.max_bytes)
     throw InputError(source, "",
                      "job file is larger than " + std::to_string(options.max_bytes) + " bytes");
-  const PositionMap positions = prescan(text, source, options.max_depth);
-  Json root;
-  try {
-    root = Json::parse(text.begin(), text.end());
-  } catch (const Json::parse_error& e) {
-    // nlohmann's text starts "[json.exception.parse_error.101] parse error at line L, column C: ".
-    std::string what = e.what();
-    const std::size_t colon = what.find(": ", what.find("column"));
-    std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
-    const std::size_t offset = e.byte > 0 ? e.byte - 1 : 0;
-    throw InputError(source, line_column_text(text, offset), "JSON syntax error: " + detail);
-  } catch (const Json::exception& e) {
-    // E.g. out_of_range.406 "number overflow parsing '1e999'" (no position is given).
-    throw InputError(source, "", "JSON error: " + json_error_text(e));
-  }
-
+  const PositionMap positions =
+      prescan(text, source, options.max_depth, options.max_object_keys);
   Context ctx{source, folder, options, text, &positions};
+  JsonLimits limits;
+  limits.max_depth = options.max_depth;
+  limits.max_object_keys = options.max_object_keys;
+  limits.place = [&ctx](const std::string& path) { return ctx.place(path); };
+  const Json root = parse_json_limited<Json>(text, source, limits);
+
   ObjectReader r(
       ctx, root, "",
       {"version", "name", "description", "parts", "process", "output", "fields", "channels"},

@@ -155,6 +155,10 @@ struct JobParseOptions {
   bool check_files_exist = true;      ///< mesh, image and volume files must exist
   std::size_t max_bytes = 16u << 20;  ///< larger files are refused
   int max_depth = 32;                 ///< deepest [ / { nesting accepted
+  /// Most keys in one object: the largest a job needs is well under it (64 channels, ~30
+  /// settings of a group). Checked before nlohmann's ordered_json inserts a key, each insert
+  /// being a linear search: 10^5 keys took 13–30 s to build, 10^6 about ten minutes.
+  std::size_t max_object_keys = 256;
 };
 
 /// Reads and validates the job file at `path`; relative paths inside resolve against its

@@ -36,8 +36,11 @@ std::string line_column_text(std::string_view text, std::size_t offset);
 
 using PositionMap = std::map<std::string, std::size_t>;  // JSON path → byte offset
 
-// Also throws InputError for nesting deeper than `max_depth` and keys repeated in an object.
-PositionMap prescan(std::string_view text, const std::string& source, int max_depth);
+// Also throws InputError for nesting deeper than `max_depth`, an object with more than
+// `max_object_keys` keys (before nlohmann inserts them one linear search each) and keys repeated
+// in an object as written (spelt with escapes, they are caught by parse_json_limited).
+PositionMap prescan(std::string_view text, const std::string& source, int max_depth,
+                    std::size_t max_object_keys);
 
 // ---------------------------------------------------------------------------------------------
 // Typed access with JSON paths in every error.
@@ -49,8 +52,9 @@ struct Context {
   std::string_view text;
   const PositionMap* positions = nullptr;
 
-  /// Throws InputError(source, path, message + " (line L, column C)"), the place being that of
-  /// `path` or of its nearest ancestor found in the text.
+  /// " (line L, column C)" of `path` or of its nearest ancestor found in the text, or "".
+  std::string place(const std::string& path) const;
+  /// Throws InputError(source, path, message + place(path)).
   [[noreturn]] void fail(const std::string& path, const std::string& message) const;
 };
 

@@ -4,32 +4,16 @@
 
 #include "core/error.hpp"
 #include "io/job_file_impl.hpp"
+#include "io/json_limits.hpp"
 
 namespace vgrade::io::job_file_impl {
 
-namespace {
-
-std::pair<std::size_t, std::size_t> line_column(std::string_view text, std::size_t offset) {
-  std::size_t line = 1, column = 1;
-  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      column = 1;
-    } else {
-      ++column;
-    }
-  }
-  return {line, column};
-}
-
-}  // namespace
-
 std::string line_column_text(std::string_view text, std::size_t offset) {
-  const auto [line, column] = line_column(text, offset);
-  return "line " + std::to_string(line) + ", column " + std::to_string(column);
+  return json_line_column(text, offset);
 }
 
-PositionMap prescan(std::string_view text, const std::string& source, int max_depth) {
+PositionMap prescan(std::string_view text, const std::string& source, int max_depth,
+                    std::size_t max_object_keys) {
   constexpr std::size_t kMaxPositions = 200000;  // beyond this, errors name no line
   struct Frame {
     bool object = false;
@@ -75,6 +59,15 @@ PositionMap prescan(std::string_view text, const std::string& source, int max_de
         ++k;
       if (!stack.empty() && stack.back().object && k < text.size() && text[k] == ':') {
         Frame& top = stack.back();
+        if (top.keys.size() >= max_object_keys) {
+          top.key.clear();
+          const std::string object = path_of(stack.size() - 1);
+          throw InputError(source, object,
+                           std::string(object.empty() ? "the top-level object" : "this object") +
+                               " has more than " + std::to_string(max_object_keys) +
+                               " keys; no object of a job has that many (" +
+                               line_column_text(text, i) + ")");
+        }
         top.key = s;
         if (!top.keys.insert(s).second)
           throw InputError(

@@ -14,20 +14,20 @@ bool is_identifier(std::string_view s) {
                      [&](char c) { return alpha(c) || (c >= '0' && c <= '9'); });
 }
 
-void Context::fail(const std::string& path, const std::string& message) const {
-  std::string where;
-  if (positions) {
-    std::string p = path;
-    while (!p.empty()) {
-      if (const auto it = positions->find(p); it != positions->end()) {
-        where = " (" + line_column_text(text, it->second) + ")";
-        break;
-      }
-      const std::size_t cut = p.find_last_of(".[");
-      p = cut == std::string::npos ? std::string() : p.substr(0, cut);
-    }
+std::string Context::place(const std::string& path) const {
+  if (!positions) return "";
+  std::string p = path;
+  while (!p.empty()) {
+    if (const auto it = positions->find(p); it != positions->end())
+      return " (" + line_column_text(text, it->second) + ")";
+    const std::size_t cut = p.find_last_of(".[");
+    p = cut == std::string::npos ? std::string() : p.substr(0, cut);
   }
-  throw InputError(source, path, message + where);
+  return "";
+}
+
+void Context::fail(const std::string& path, const std::string& message) const {
+  throw InputError(source, path, message + place(path));
 }
 
 double number_at(const Context& ctx, const Json& j, const std::string& path, Range range) {

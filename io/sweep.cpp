@@ -200,14 +200,23 @@ std::string variant_id(const std::vector<SweepOverride>& overrides) {
   return hex64(mix64(fnv1a64(overrides_json(overrides)))).substr(0, 12);
 }
 
+namespace {
+
+// The base job under the job reader's limits: a key given twice behind an escape would
+// otherwise be gone (its last value kept) by the time parse_job sees a variant's text.
+OrderedJson parse_base_job(std::string_view job_text, const std::string& source) {
+  const JobParseOptions job_options;
+  JsonLimits limits;
+  limits.max_depth = job_options.max_depth;
+  limits.max_object_keys = job_options.max_object_keys;
+  return parse_json_limited<OrderedJson>(job_text, source, limits);
+}
+
+}  // namespace
+
 std::string apply_overrides(std::string_view job_text, const std::vector<SweepOverride>& overrides,
                             const std::string& source) {
-  OrderedJson job;
-  try {
-    job = OrderedJson::parse(job_text);
-  } catch (const OrderedJson::exception& e) {  // syntax, or a number out of range
-    throw InputError(source, "", "JSON error: " + json_error_text(e));
-  }
+  OrderedJson job = parse_base_job(job_text, source);
   for (const SweepOverride& o : overrides)
     set_at(job, split_path(o.path, source, o.path), OrderedJson::parse(o.value_json), o.path,
            source);
@@ -393,6 +402,11 @@ Sweep parse_sweep(std::string_view text, const std::string& source,
   if (!std::filesystem::is_regular_file(sweep.base_job))
     throw InputError(source, "base_job", "no such file: " + sweep.base_job.string());
   sweep.base_text = read_file(sweep.base_job);
+  try {
+    parse_base_job(sweep.base_text, sweep.base_job.string());
+  } catch (const InputError& e) {
+    throw InputError(source, "base_job", e.what());
+  }
 
   if (root.contains("previews")) {
     if (!root["previews"].is_boolean())

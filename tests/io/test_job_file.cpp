@@ -1,6 +1,8 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -542,4 +544,94 @@ TEST_CASE("Random edits of a valid job give a Job or an InputError, never anythi
   }
   CHECK(parsed > 0);
   CHECK(rejected > 1000);
+}
+
+namespace {
+
+/// A job whose `process` object has `keys` extra keys (short hex names, ~10 bytes each).
+std::string key_flood(int keys) {
+  std::string text = R"({"version": 1, "name": "flood", "parts": [], "process": {)";
+  char key[32];
+  for (int i = 0; i < keys; ++i) {
+    std::snprintf(key, sizeof key, "%s\"%x\":0", i ? "," : "", i);
+    text += key;
+  }
+  return text + "}}";
+}
+
+}  // namespace
+
+TEST_CASE("a key flood is refused before nlohmann builds it, in linear time", "[io][job]") {
+  JobFolder folder;
+  // 10^5 keys (~0.9 MB) took 13–30 s to be rejected, 1.5·10^6 (~15 MB) about ten minutes:
+  // ordered_json inserts each key after a linear search.
+  for (const int keys : {100000, 1500000}) {
+    const std::string text = key_flood(keys);
+    INFO(keys << " keys, " << text.size() << " bytes");
+    const auto t0 = std::chrono::steady_clock::now();
+    std::string field;
+    const std::string message = message_of([&] { folder.parse_text(text); }, &field);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    CHECK(field == "process");
+    CHECK(message.find("has more than 256 keys") != std::string::npos);
+    CHECK(message.find("line 1, column ") != std::string::npos);
+    CHECK(seconds < 2.0);
+  }
+  // The limit is an option; a job's largest objects stay far below it.
+  io::JobParseOptions options;
+  options.max_object_keys = 4;
+  CHECK(message_of([&] {
+          io::parse_job(key_flood(5), "job.json", folder.dir, options);
+        }).find("more than 4 keys") != std::string::npos);
+  CHECK(message_of([&] { folder.parse(emboss_job()); }) == "<no error>");
+}
+
+TEST_CASE("duplicate keys are compared after unescaping", "[io][job]") {
+  JobFolder folder;
+  std::string field;
+  // "layer_height_m\u006d" is layer_height_mm: the last value (0.001) won.
+  std::string message = message_of(
+      [&] {
+        folder.parse_text(
+            R"({"version": 1, "name": "a", "parts": [], "process": {"layer_height_mm": 2,)"
+            R"( "layer_height_m\u006d": 0.001}})");
+      },
+      &field);
+  CHECK(field == "process.layer_height_mm");
+  CHECK(message.find("key given twice") != std::string::npos);
+  CHECK(message.find("(line 1, column ") != std::string::npos);
+  // Inside an array element the path has the element's index.
+  message = message_of(
+      [&] {
+        folder.parse_text(
+            R"({"version": 1, "name": "a", "parts": [{"name": "w"}, {"name": "x", "n\u0061me": 1}]})");
+      },
+      &field);
+  CHECK(field == "parts[1].name");
+  // Escapes that spell different keys are different keys.
+  std::string text = emboss_job().dump(2);
+  const std::string height = "\"layer_height_mm\": 1.2,";
+  REQUIRE(text.find(height) != std::string::npos);
+  text.replace(text.find(height), height.size(), height + R"( "layer_height_m\u006e": 1,)");
+  message = message_of([&] { folder.parse_text(text); }, &field);
+  CHECK(field == "process.layer_height_mn");
+  CHECK(message.find("unknown key") != std::string::npos);
+}
+
+TEST_CASE("nothing but whitespace may follow the job's JSON value", "[io][job]") {
+  JobFolder folder;
+  const std::string job = emboss_job().dump(2);
+  CHECK(message_of([&] { folder.parse_text(job + "\n \t\r\n"); }) == "<no error>");
+  std::string field;
+  // nlohmann stops at a NUL byte as at the end of the text.
+  const std::string with_nul = job + "\n" + std::string(1, '\0') + R"({"name": "other"})";
+  std::string message = message_of([&] { folder.parse_text(with_nul); }, &field);
+  const auto lines = 1 + std::count(job.begin(), job.end(), '\n') + 1;
+  CHECK(field == "line " + std::to_string(lines) + ", column 1");
+  CHECK(message.find("NUL byte (byte offset " + std::to_string(job.size() + 1) + ")") !=
+        std::string::npos);
+  // Other trailing text was and is a syntax error.
+  message = message_of([&] { folder.parse_text(job + " x"); }, &field);
+  CHECK(message.find("JSON syntax error") != std::string::npos);
 }

@@ -1,5 +1,7 @@
 // Sweep files: parsing and validation, product / list expansion, ids, overrides → typed jobs.
 #include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
 
@@ -215,4 +217,30 @@ TEST_CASE("apply_overrides walks objects and arrays and refuses what does not fi
   CHECK_THROWS_AS(io::apply_overrides(job, {{"a[0]", "1"}}, "j"), InputError);
   CHECK_THROWS_AS(io::apply_overrides(job, {{"g[0]", "1"}}, "j"), InputError);
   CHECK_THROWS_AS(io::apply_overrides(job, {{"a.b]", "1"}}, "j"), InputError);
+}
+
+TEST_CASE("the base job is read with the job reader's JSON limits", "[sweep]") {
+  // A key given twice behind an escape in the base job: the merged variant kept the last value
+  // and parse_job never saw the duplicate.
+  const std::filesystem::path dir = test::scratch_dir("sweep-base");
+  std::filesystem::copy_file(cube_folder() / "box_20mm_cube.obj", dir / "box_20mm_cube.obj");
+  {
+    std::ofstream(dir / "job.json")
+        << R"({"version": 1, "name": "b", "parts": [{"name": "cube", "role": "build", "mesh": )"
+        << R"("box_20mm_cube.obj"}], "process": {"bead_width_mm": 1, "bead_width_m\u006d": 9}})";
+  }
+  const std::string text = R"({"version": 1, "base_job": "job.json", "mode": "product",
+    "axes": [{"path": "process.layer_height_mm", "values": [0.5, 1.0]}]})";
+  try {
+    io::parse_sweep(text, "sweep.json", dir);
+    FAIL("the duplicate was accepted");
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    INFO(what);
+    CHECK(e.source() == "sweep.json");
+    CHECK(e.field() == "base_job");
+    CHECK(what.find("process.bead_width_mm") != std::string::npos);
+    CHECK(what.find("key given twice") != std::string::npos);
+  }
+  std::filesystem::remove_all(dir);
 }

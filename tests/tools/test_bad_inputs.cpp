@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <sys/stat.h>
 #include <algorithm>
+#include <cstdio>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -137,6 +138,20 @@ fs::path write_deep_sweep(const fs::path& dir) {
   return path;
 }
 
+/// A 0.9 MB job with 100 000 keys in one object: ordered_json's linear inserts took 13–30 s.
+fs::path write_key_flood(const fs::path& dir) {
+  const fs::path path = dir / "key_flood.json";
+  std::ofstream out(path, std::ios::binary);
+  out << "{\"version\": 1, \"name\": \"flood\"";
+  char key[32];
+  for (int i = 0; i < 100000; ++i) {
+    std::snprintf(key, sizeof key, ",\"%x\":0", i);
+    out << key;
+  }
+  out << ", \"parts\": []}\n";
+  return path;
+}
+
 /// A FIFO named like a job file: reading it blocked forever.
 fs::path make_fifo_job(const fs::path& dir) {
   const fs::path path = dir / "fifo.json";
@@ -178,6 +193,7 @@ TEST_CASE("every bad input gives the documented exit code, message and no output
     if (row.input == "generated:huge_job.json") input = write_huge_job(scratch);
     if (row.input == "generated:deep_sweep.json") input = write_deep_sweep(scratch);
     if (row.input == "generated:fifo.json") input = make_fifo_job(scratch);
+    if (row.input == "generated:key_flood.json") input = write_key_flood(scratch);
     const fs::path out = scratch / "out";
     std::string args;
     std::string names = input.filename().string();  // what the message must name
