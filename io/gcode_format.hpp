@@ -19,11 +19,15 @@ inline constexpr std::int64_t kPow10[] = {1,      10,      100,      1000,      
                                           100000, 1000000, 10000000, 100000000, 1000000000};
 inline constexpr int kMaxDecimals = 9;
 
+/// Largest |quantized value|: below 2^53, so every integer up to it is exact.
+inline constexpr double kQuantizeLimit = 9.0e15;
+
 /// Rounds like vgrade::append_fixed: to nearest, ties to even (the default FP rounding mode).
-/// Values beyond ±9e15 units are clamped (and NaN becomes 0) so the conversion is defined;
-/// toolpath coordinates are checked to be finite before writing.
+/// Values beyond ±kQuantizeLimit units are clamped (and NaN becomes 0) so the conversion is
+/// defined; io::check_gcode_values refuses such coordinates and channel values before anything
+/// is written, so the clamp only guards the conversion.
 inline std::int64_t quantize(double value, double scale) {
-  constexpr double kLimit = 9.0e15;
+  constexpr double kLimit = kQuantizeLimit;
   const double r = std::nearbyint(value * scale);
   if (r >= -kLimit && r <= kLimit) return static_cast<std::int64_t>(r);
   if (std::isnan(r)) return 0;

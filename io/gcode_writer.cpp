@@ -6,6 +6,7 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "core/format.hpp"
+#include "io/gcode_values.hpp"
 #include "io/gcode_writer_impl.hpp"
 
 // The public entry points, and the Writer's set-up: options validated, channel words resolved,
@@ -75,6 +76,8 @@ Writer::Writer(const Toolpaths& tp, const GcodeOptions& opt, std::ostream& os)
   for (const ResolvedWord& w : words_) move_line_bytes_ += w.prefix.size() + 32;
   filament_area_mm2_ = kPi * 0.25 * opt.filament_diameter_mm * opt.filament_diameter_mm;
   for (const LayerToolpaths& layer : tp.layers) check_layer(layer);
+  // Nothing the number format cannot write faithfully: refused before the first byte.
+  check_gcode_values(tp, opt, {}, "G-code");
 }
 
 void Writer::run() {

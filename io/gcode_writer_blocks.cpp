@@ -1,6 +1,7 @@
 #include <string>
 
 #include "core/format.hpp"
+#include "io/gcode_values.hpp"
 #include "io/gcode_writer_impl.hpp"
 
 // The job summary at the top, and the start and end blocks.
@@ -86,8 +87,14 @@ void Writer::write_header() {
         decimals = w.decimals;
         written = "word" + w.prefix;
       }
-    range_line("channel " + tp_.channels.names[c] + " [" + written + "]", channel[c], decimals, "",
-               &tp_.channels.nominal[c]);
+    // As the moves write them: the stored float's shortest decimal (see gcode_values.hpp).
+    Range as_written = channel[c];
+    if (!as_written.empty()) {
+      as_written.lo = channel_value_as_written(static_cast<float>(channel[c].lo));
+      as_written.hi = channel_value_as_written(static_cast<float>(channel[c].hi));
+    }
+    range_line("channel " + tp_.channels.names[c] + " [" + written + "]", as_written, decimals,
+               "", &tp_.channels.nominal[c]);
   }
   if (rules_.extrusion) {
     std::string t = "filament diameter: ";

@@ -30,7 +30,9 @@ struct ResolvedWord {
   double scale = 100.0;
   double nominal = 0.0;
   bool every_move = true;
-  std::int64_t last = kUnset;
+  std::int64_t last = kUnset;  ///< last written (modal words)
+  float last_stored = std::numeric_limits<float>::quiet_NaN();  ///< last converted value ...
+  std::int64_t last_q = 0;                                       ///< ... and its quantized text
 };
 
 struct MachinePoint {

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "io/gcode_values.hpp"
 #include "io/gcode_writer_impl.hpp"
 
 // Modal state, moves, and the per-layer and per-path loops: the writer's hot code, kept in one
@@ -204,9 +205,14 @@ void Writer::write_deposition_path(const LayerToolpaths& layer, const Path& path
     }
     const float* values = layer.channel_values.data() + i * cc;
     for (ResolvedWord& w : words_) {
-      double v = values[w.channel];
-      if (!std::isfinite(v)) v = w.nominal;
-      const std::int64_t q = quantize(v, w.scale);
+      // The shortest decimal of the stored float, not its binary value: 1000.1f is written
+      // 1000.100000000, not 1000.099975586. Values are piecewise constant: converted once.
+      const float stored = values[w.channel];
+      if (!(stored == w.last_stored)) {
+        w.last_stored = stored;
+        w.last_q = quantize(channel_value_as_written(stored), w.scale);
+      }
+      const std::int64_t q = w.last_q;
       if (!w.every_move && q == w.last) continue;
       w.last = q;
       out_.put(w.prefix);

@@ -118,6 +118,30 @@ void check_dialect_channels(const Context& ctx, const Job& job) {
   }
 }
 
+/// The channel values the job states outright (nominals, region values, ramp ends, image
+/// values) are inside their channel's range and can be written with its word's decimals, as
+/// the float the toolpaths store them in. Graded values are checked again before writing.
+void check_channel_constants(const Context& ctx, const Job& job,
+                             const std::vector<ChannelConstant>& constants) {
+  const GcodeOptions& g = job.output.gcode;
+  const std::vector<ChannelWord> words =
+      g.channel_words.empty() ? dialect_rules(g.dialect, g.esp_decimals, g.power_decimals).words
+                              : g.channel_words;
+  for (const ChannelConstant& k : constants) {
+    const fields::ChannelSpec& channel = job.channels[k.channel];
+    const ChannelRange& range = job.channel_ranges.ranges[k.channel];
+    if (!range.contains(k.value))
+      ctx.fail(k.path, range.describe() + " (the range of channels." + channel.name +
+                           "), got " + format_number(k.value));
+    const double written = channel_value_as_written(static_cast<float>(k.value));
+    for (const ChannelWord& w : words)
+      if (w.channel == channel.name && !gcode_representable(written, w.decimals))
+        ctx.fail(k.path, format_number(k.value) + " cannot be written as " + w.word + " with " +
+                             std::to_string(w.decimals) +
+                             " decimals (at most 9e15 units of the last decimal)");
+  }
+}
+
 Job parse_job(std::string_view text, const std::string& source, const std::filesystem::path& folder,
               const JobParseOptions& options) {
   if (text.size() > options.max_bytes)
@@ -163,8 +187,12 @@ Job parse_job(std::string_view text, const std::string& source, const std::files
     if (p.voxel_mm) job.sdf.mesh_voxel_mm[p.name] = *p.voxel_mm;
   PartNames names;
   for (const Part& p : job.parts) names.names.push_back(p.name);
-  if (r.has("channels")) job.channels = parse_channels(ctx, r.get("channels"), names);
+  std::vector<ChannelConstant> constants;
+  if (r.has("channels"))
+    job.channels =
+        parse_channels(ctx, r.get("channels"), names, job.channel_ranges, constants);
   check_dialect_channels(ctx, job);
+  check_channel_constants(ctx, job, constants);
   return job;
 }
 

@@ -18,6 +18,7 @@
 #include "core/geometry.hpp"
 #include "core/transform.hpp"
 #include "fields/field_spec.hpp"
+#include "io/gcode_values.hpp"
 #include "io/gcode_writer.hpp"
 
 namespace vgrade::io {
@@ -143,6 +144,9 @@ struct Job {
   OutputSettings output;
   fields::SdfSettings sdf;
   std::vector<fields::ChannelSpec> channels;  ///< declaration order
+  /// Every channel's range (`min`/`max`, or its kind's default): graded values outside it are
+  /// refused before any output is written (io::check_gcode_values).
+  ChannelRanges channel_ranges;
 
   /// Index of the part named `name`, or -1.
   int find_part(std::string_view name) const;

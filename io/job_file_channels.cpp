@@ -171,10 +171,37 @@ fields::FieldSpec parse_field(const Context& ctx, const Json& j, const std::stri
   return spec;
 }
 
+// The physical bounds of the channels whose meaning is certain: laser power is never
+// negative, a melt-pool set-point (a ratio to the nominal pool) is positive.
+ChannelRange default_range(const std::string& name) {
+  ChannelRange r;
+  if (name == "power_w") r.min = 0.0;
+  if (name == "esp") {
+    r.min = 0.0;
+    r.min_open = true;
+  }
+  return r;
+}
+
+// The values a field contributes as they are (regions, ramp ends, image black and white).
+void add_field_constants(const fields::FieldSpec& f, std::size_t channel, const std::string& path,
+                         std::vector<ChannelConstant>& constants) {
+  if (const auto* region = std::get_if<fields::RegionField>(&f.kind)) {
+    constants.push_back({channel, child(path, "value"), region->value});
+  } else if (const auto* ramp = std::get_if<fields::RampField>(&f.kind)) {
+    constants.push_back({channel, child(path, "value_from"), ramp->value_from});
+    constants.push_back({channel, child(path, "value_to"), ramp->value_to});
+  } else if (const auto* image = std::get_if<fields::ImageField>(&f.kind)) {
+    constants.push_back({channel, child(path, "value_black"), image->value_black});
+    constants.push_back({channel, child(path, "value_white"), image->value_white});
+  }
+}
+
 }  // namespace
 
 std::vector<fields::ChannelSpec> parse_channels(const Context& ctx, const Json& j,
-                                                const PartNames& parts) {
+                                                const PartNames& parts, ChannelRanges& ranges,
+                                                std::vector<ChannelConstant>& constants) {
   const std::string path = "channels";
   if (!j.is_object())
     ctx.fail(path, "expected an object {channel name: {...}}, got " + type_phrase(j));
@@ -184,11 +211,25 @@ std::vector<fields::ChannelSpec> parse_channels(const Context& ctx, const Json& 
     const std::string p = child(path, it.key());
     if (!is_identifier(it.key()))
       ctx.fail(p, in_quotes(it.key()) + " is not a valid channel name (letters, digits and _)");
-    ObjectReader r(ctx, it.value(), p, {"unit", "nominal", "resolve", "tolerance", "fields"});
+    ObjectReader r(ctx, it.value(), p,
+                   {"unit", "nominal", "min", "max", "resolve", "tolerance", "fields"});
     fields::ChannelSpec c;
     c.name = it.key();
     c.unit = r.string("unit", "", 32);
     c.nominal = r.required_number("nominal", Range::closed(-1e9, 1e9));
+    ChannelRange range = default_range(c.name);
+    if (const auto min = r.optional_number("min", kValueRange)) range = {*min, range.max, false};
+    if (const auto max = r.optional_number("max", kValueRange)) {
+      if (!range.contains(*max) && !(range.min == *max && !range.min_open))
+        ctx.fail(r.at("max"), "must not be below " +
+                                  (r.has("min") ? std::string("min") : "the default min of " + c.name) +
+                                  " (" + format_number(range.min) + "), got " + format_number(*max));
+      range.max = *max;
+    }
+    ranges.names.push_back(c.name);
+    ranges.ranges.push_back(range);
+    const std::size_t index = channels.size();
+    constants.push_back({index, r.at("nominal"), c.nominal});
     c.resolve = r.choice("resolve", c.resolve,
                          {{"first", fields::Resolve::FirstWins},
                           {"max", fields::Resolve::Max},
@@ -204,6 +245,11 @@ std::vector<fields::ChannelSpec> parse_channels(const Context& ctx, const Json& 
       if (list.size() > 256) ctx.fail(r.at("fields"), "more than 256 fields");
       for (std::size_t i = 0; i < list.size(); ++i)
         c.fields.push_back(parse_field(ctx, list[i], element(r.at("fields"), i), parts));
+      // With first/max/min/average a field's constant values are channel values; with add and
+      // multiply they are terms, checked only as graded values.
+      if (c.resolve != fields::Resolve::Add && c.resolve != fields::Resolve::Multiply)
+        for (std::size_t i = 0; i < c.fields.size(); ++i)
+          add_field_constants(c.fields[i], index, element(r.at("fields"), i), constants);
     }
     channels.push_back(std::move(c));
   }

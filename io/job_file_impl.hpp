@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "io/gcode_values.hpp"
 #include "io/job_file.hpp"
 #include "io/json_checks.hpp"
 #include "io/settings_reader.hpp"
@@ -176,7 +177,17 @@ PartTransform parse_transform(const Context& ctx, const Json& j, const std::stri
 // Also checks the parts' references to each other (parent, place.onto), parent cycles and that
 // there is exactly one build part.
 std::vector<Part> parse_parts(const Context& ctx, const Json& j);
+/// A number of the job that is a channel's value as written (its nominal, a region's value, a
+/// ramp's ends, an image's black and white values), for the range and number-format checks.
+struct ChannelConstant {
+  std::size_t channel = 0;  ///< index in Job::channels
+  std::string path;         ///< JSON path
+  double value = 0.0;
+};
+
+// Also fills `ranges` (every channel, declared or default) and `constants`.
 std::vector<fields::ChannelSpec> parse_channels(const Context& ctx, const Json& j,
-                                                const PartNames& parts);
+                                                const PartNames& parts, ChannelRanges& ranges,
+                                                std::vector<ChannelConstant>& constants);
 
 }  // namespace vgrade::io::job_file_impl

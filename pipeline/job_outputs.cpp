@@ -8,6 +8,7 @@
 #include "core/error.hpp"
 #include "core/parallel.hpp"
 #include "engine/placement.hpp"
+#include "io/gcode_values.hpp"
 #include "io/gcode_writer.hpp"
 #include "io/mesh_writer.hpp"
 #include "pipeline/job_runner.hpp"
@@ -137,6 +138,8 @@ void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& 
   // independent, so they are rendered in parallel, the longest first (an emboss map draws every
   // segment of the part, then the G-code).
   auto t0 = Clock::now();
+  // Every graded value inside its channel's range and writable, before anything is rendered.
+  io::check_gcode_values(graded, job.output.gcode, job.channel_ranges, job.source.string());
   std::vector<Render> renders;
   const std::string base = job.name.empty() ? "job" : job.name;
   const std::string gcode_name =

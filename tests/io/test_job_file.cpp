@@ -635,3 +635,80 @@ TEST_CASE("nothing but whitespace may follow the job's JSON value", "[io][job]")
   message = message_of([&] { folder.parse_text(job + " x"); }, &field);
   CHECK(message.find("JSON syntax error") != std::string::npos);
 }
+
+TEST_CASE("channel min and max: declared, defaulted by kind, checked on stated values",
+          "[io][job]") {
+  JobFolder folder;
+  Json j = emboss_job();
+  io::Job job = folder.parse(j);
+  REQUIRE(job.channel_ranges.names == std::vector<std::string>{"esp", "power_w"});
+  // Defaults: esp > 0, power_w >= 0, no maximum.
+  CHECK(job.channel_ranges.ranges[0].min == 0.0);
+  CHECK(job.channel_ranges.ranges[0].min_open);
+  CHECK(job.channel_ranges.ranges[1].min == 0.0);
+  CHECK_FALSE(job.channel_ranges.ranges[1].min_open);
+  CHECK(std::isinf(job.channel_ranges.ranges[1].max));
+
+  j["channels"]["power_w"]["min"] = -1;
+  j["channels"]["power_w"]["max"] = 2500;
+  job = folder.parse(j);
+  CHECK(job.channel_ranges.ranges[1].min == -1.0);  // a given min replaces the default
+  CHECK(job.channel_ranges.ranges[1].max == 2500.0);
+
+  struct Case {
+    const char* what;
+    std::function<void(Json&)> edit;
+    const char* field;
+    const char* message;
+  };
+  const std::vector<Case> cases = {
+      {"nominal below the default min", [](Json& k) { k["channels"]["power_w"]["nominal"] = -1; },
+       "channels.power_w.nominal", "must be >= 0"},
+      {"esp 0", [](Json& k) { k["channels"]["esp"]["nominal"] = 0; }, "channels.esp.nominal",
+       "must be > 0"},
+      {"nominal above max", [](Json& k) { k["channels"]["power_w"]["max"] = 1500; },
+       "channels.power_w.nominal", "must be in [0, 1500]"},
+      {"ramp end above max", [](Json& k) { k["channels"]["power_w"]["max"] = 2100; },
+       "channels.power_w.fields[0].value_to", "got 2200"},
+      {"nominal below a declared min", [](Json& k) { k["channels"]["esp"]["min"] = 1.6; },
+       "channels.esp.nominal", "must be >= 1.6"},
+      {"max below min",
+       [](Json& k) {
+         k["channels"]["power_w"]["min"] = 10;
+         k["channels"]["power_w"]["max"] = 5;
+       },
+       "channels.power_w.max", "must not be below min"},
+      {"max below the default min", [](Json& k) { k["channels"]["power_w"]["max"] = -5; },
+       "channels.power_w.max", "default min of power_w"},
+      {"misspelt", [](Json& k) { k["channels"]["power_w"]["mx"] = 5; },
+       "channels.power_w.mx", "did you mean \"max\""},
+      {"nominal not writable with 9 decimals",
+       [](Json& k) {
+         k["output"] = {{"dialect", "laser-power"}, {"power_decimals", 9}};
+         k["channels"]["power_w"]["nominal"] = 1e8;
+         k["channels"]["power_w"]["fields"] = Json::array();
+       },
+       "channels.power_w.nominal", "cannot be written as S with 9 decimals"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.what);
+    Json k = emboss_job();
+    c.edit(k);
+    std::string field;
+    const std::string message = message_of([&] { folder.parse(k); }, &field);
+    INFO(message);
+    CHECK(field == c.field);
+    CHECK(message.find(c.message) != std::string::npos);
+  }
+  // With resolve "add" a field's value is a term, not a channel value: -200 W is fine.
+  Json add = emboss_job();
+  add["channels"]["power_w"]["resolve"] = "add";
+  add["channels"]["power_w"]["fields"][0]["value_from"] = -200;
+  CHECK(message_of([&] { folder.parse(add); }) == "<no error>");
+  // 1e8 W fits one decimal.
+  Json big = emboss_job();
+  big["output"] = {{"dialect", "laser-power"}, {"power_decimals", 1}};
+  big["channels"]["power_w"]["nominal"] = 1e8;
+  big["channels"]["power_w"]["fields"] = Json::array();
+  CHECK(message_of([&] { folder.parse(big); }) == "<no error>");
+}
