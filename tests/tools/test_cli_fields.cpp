@@ -32,6 +32,9 @@ TEST_CASE("a volume field reads the grids vgrade fields slice --vdb wrote", "[to
   job["name"] = "volume-field";
   job["parts"][0]["mesh"] = test::source_path("examples/graded-power/box_20mm_cube.obj").string();
   job["channels"]["power_w"]["nominal"] = 0;
+  // The channel carries a signed distance, not a power: its values are negative inside, below
+  // power_w's default min of 0.
+  job["channels"]["power_w"]["min"] = -100;
   job["channels"]["power_w"]["tolerance"] = 0.05;
   job["channels"]["power_w"]["fields"] = nlohmann::json::array(
       {{{"type", "volume"}, {"file", (dir / "grids.vdb").string()}, {"grid", "sdf.cube"}}});
