@@ -8,9 +8,12 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "io/job_file_impl.hpp"
+#include "io/json_limits.hpp"
 #include "io/settings_reader.hpp"
 
-// The reader is split by phase: job_file_prescan.cpp (depth, duplicate keys, positions),
+// The reader is split by phase: job_file_prescan.cpp (depth, key counts, duplicate keys as
+// written, positions), io/json_limits.cpp (the same limits while nlohmann builds the document,
+// duplicates compared after unescaping, nothing after the value),
 // job_file_values.cpp (typed access), job_file_parts.cpp and job_file_channels.cpp (sections).
 
 namespace vgrade::io {
@@ -115,28 +118,44 @@ void check_dialect_channels(const Context& ctx, const Job& job) {
   }
 }
 
+/// The channel values the job states outright (nominals, region values, ramp ends, image
+/// values) are inside their channel's range and can be written with its word's decimals, as
+/// the float the toolpaths store them in. Graded values are checked again before writing.
+void check_channel_constants(const Context& ctx, const Job& job,
+                             const std::vector<ChannelConstant>& constants) {
+  const GcodeOptions& g = job.output.gcode;
+  const std::vector<ChannelWord> words =
+      g.channel_words.empty() ? dialect_rules(g.dialect, g.esp_decimals, g.power_decimals).words
+                              : g.channel_words;
+  for (const ChannelConstant& k : constants) {
+    const fields::ChannelSpec& channel = job.channels[k.channel];
+    const ChannelRange& range = job.channel_ranges.ranges[k.channel];
+    if (!range.contains(k.value))
+      ctx.fail(k.path, range.describe() + " (the range of channels." + channel.name +
+                           "), got " + format_number(k.value));
+    const double written = channel_value_as_written(static_cast<float>(k.value));
+    for (const ChannelWord& w : words)
+      if (w.channel == channel.name && !gcode_representable(written, w.decimals))
+        ctx.fail(k.path, format_number(k.value) + " cannot be written as " + w.word + " with " +
+                             std::to_string(w.decimals) +
+                             " decimals (at most 9e15 units of the last decimal)");
+  }
+}
+
 Job parse_job(std::string_view text, const std::string& source, const std::filesystem::path& folder,
               const JobParseOptions& options) {
   if (text.size() > options.max_bytes)
     throw InputError(source, "",
                      "job file is larger than " + std::to_string(options.max_bytes) + " bytes");
-  const PositionMap positions = prescan(text, source, options.max_depth);
-  Json root;
-  try {
-    root = Json::parse(text.begin(), text.end());
-  } catch (const Json::parse_error& e) {
-    // nlohmann's text starts "[json.exception.parse_error.101] parse error at line L, column C: ".
-    std::string what = e.what();
-    const std::size_t colon = what.find(": ", what.find("column"));
-    std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
-    const std::size_t offset = e.byte > 0 ? e.byte - 1 : 0;
-    throw InputError(source, line_column_text(text, offset), "JSON syntax error: " + detail);
-  } catch (const Json::exception& e) {
-    // E.g. out_of_range.406 "number overflow parsing '1e999'" (no position is given).
-    throw InputError(source, "", "JSON error: " + json_error_text(e));
-  }
-
+  const PositionMap positions =
+      prescan(text, source, options.max_depth, options.max_object_keys);
   Context ctx{source, folder, options, text, &positions};
+  JsonLimits limits;
+  limits.max_depth = options.max_depth;
+  limits.max_object_keys = options.max_object_keys;
+  limits.place = [&ctx](const std::string& path) { return ctx.place(path); };
+  const Json root = parse_json_limited<Json>(text, source, limits);
+
   ObjectReader r(
       ctx, root, "",
       {"version", "name", "description", "parts", "process", "output", "fields", "channels"},
@@ -168,8 +187,12 @@ Job parse_job(std::string_view text, const std::string& source, const std::files
     if (p.voxel_mm) job.sdf.mesh_voxel_mm[p.name] = *p.voxel_mm;
   PartNames names;
   for (const Part& p : job.parts) names.names.push_back(p.name);
-  if (r.has("channels")) job.channels = parse_channels(ctx, r.get("channels"), names);
+  std::vector<ChannelConstant> constants;
+  if (r.has("channels"))
+    job.channels =
+        parse_channels(ctx, r.get("channels"), names, job.channel_ranges, constants);
   check_dialect_channels(ctx, job);
+  check_channel_constants(ctx, job, constants);
   return job;
 }
 

@@ -18,6 +18,7 @@
 #include "core/geometry.hpp"
 #include "core/transform.hpp"
 #include "fields/field_spec.hpp"
+#include "io/gcode_values.hpp"
 #include "io/gcode_writer.hpp"
 
 namespace vgrade::io {
@@ -143,6 +144,9 @@ struct Job {
   OutputSettings output;
   fields::SdfSettings sdf;
   std::vector<fields::ChannelSpec> channels;  ///< declaration order
+  /// Every channel's range (`min`/`max`, or its kind's default): graded values outside it are
+  /// refused before any output is written (io::check_gcode_values).
+  ChannelRanges channel_ranges;
 
   /// Index of the part named `name`, or -1.
   int find_part(std::string_view name) const;
@@ -155,6 +159,10 @@ struct JobParseOptions {
   bool check_files_exist = true;      ///< mesh, image and volume files must exist
   std::size_t max_bytes = 16u << 20;  ///< larger files are refused
   int max_depth = 32;                 ///< deepest [ / { nesting accepted
+  /// Most keys in one object: the largest a job needs is well under it (64 channels, ~30
+  /// settings of a group). Checked before nlohmann's ordered_json inserts a key, each insert
+  /// being a linear search: 10^5 keys took 13–30 s to build, 10^6 about ten minutes.
+  std::size_t max_object_keys = 256;
 };
 
 /// Reads and validates the job file at `path`; relative paths inside resolve against its

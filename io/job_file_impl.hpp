@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "io/gcode_values.hpp"
 #include "io/job_file.hpp"
 #include "io/json_checks.hpp"
 #include "io/settings_reader.hpp"
@@ -36,8 +37,11 @@ std::string line_column_text(std::string_view text, std::size_t offset);
 
 using PositionMap = std::map<std::string, std::size_t>;  // JSON path → byte offset
 
-// Also throws InputError for nesting deeper than `max_depth` and keys repeated in an object.
-PositionMap prescan(std::string_view text, const std::string& source, int max_depth);
+// Also throws InputError for nesting deeper than `max_depth`, an object with more than
+// `max_object_keys` keys (before nlohmann inserts them one linear search each) and keys repeated
+// in an object as written (spelt with escapes, they are caught by parse_json_limited).
+PositionMap prescan(std::string_view text, const std::string& source, int max_depth,
+                    std::size_t max_object_keys);
 
 // ---------------------------------------------------------------------------------------------
 // Typed access with JSON paths in every error.
@@ -49,8 +53,9 @@ struct Context {
   std::string_view text;
   const PositionMap* positions = nullptr;
 
-  /// Throws InputError(source, path, message + " (line L, column C)"), the place being that of
-  /// `path` or of its nearest ancestor found in the text.
+  /// " (line L, column C)" of `path` or of its nearest ancestor found in the text, or "".
+  std::string place(const std::string& path) const;
+  /// Throws InputError(source, path, message + place(path)).
   [[noreturn]] void fail(const std::string& path, const std::string& message) const;
 };
 
@@ -172,7 +177,17 @@ PartTransform parse_transform(const Context& ctx, const Json& j, const std::stri
 // Also checks the parts' references to each other (parent, place.onto), parent cycles and that
 // there is exactly one build part.
 std::vector<Part> parse_parts(const Context& ctx, const Json& j);
+/// A number of the job that is a channel's value as written (its nominal, a region's value, a
+/// ramp's ends, an image's black and white values), for the range and number-format checks.
+struct ChannelConstant {
+  std::size_t channel = 0;  ///< index in Job::channels
+  std::string path;         ///< JSON path
+  double value = 0.0;
+};
+
+// Also fills `ranges` (every channel, declared or default) and `constants`.
 std::vector<fields::ChannelSpec> parse_channels(const Context& ctx, const Json& j,
-                                                const PartNames& parts);
+                                                const PartNames& parts, ChannelRanges& ranges,
+                                                std::vector<ChannelConstant>& constants);
 
 }  // namespace vgrade::io::job_file_impl

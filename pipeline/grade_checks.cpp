@@ -18,25 +18,23 @@ using io::PartRole;
 
 namespace {
 
-/// Does the formula read `d_<part>` (as a whole name)?
-bool reads_distance(const std::string& expression, const std::string& part) {
-  const std::string token = "d_" + part;
-  const auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
-  for (std::size_t at = expression.find(token); at != std::string::npos;
-       at = expression.find(token, at + 1)) {
-    const bool starts = at == 0 || !word(expression[at - 1]);
-    const std::size_t end = at + token.size();
-    const bool ends = end == expression.size() || !word(expression[end]);
-    if (starts && ends) return true;
-  }
-  return false;
-}
-
 bool field_reads(const fields::FieldSpec& f, const std::string& part) {
   if (const auto* r = std::get_if<fields::RegionField>(&f.kind)) return r->mesh == part;
   if (const auto* r = std::get_if<fields::RampField>(&f.kind)) return r->mesh == part;
-  if (const auto* e = std::get_if<fields::ExpressionField>(&f.kind))
-    return reads_distance(e->expression, part);
+  if (const auto* e = std::get_if<fields::ExpressionField>(&f.kind)) {
+    // `d_<part>` as a whole name.
+    const std::string token = "d_" + part;
+    const auto word = [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
+    };
+    for (std::size_t at = e->expression.find(token); at != std::string::npos;
+         at = e->expression.find(token, at + 1)) {
+      const std::size_t end = at + token.size();
+      if ((at == 0 || !word(e->expression[at - 1])) &&
+          (end == e->expression.size() || !word(e->expression[end])))
+        return true;
+    }
+  }
   return false;
 }
 
@@ -211,6 +209,11 @@ void child_warnings(const Job& job, const std::vector<ChildCoverage>& children, 
 
 }  // namespace
 
+bool channel_reads_part(const fields::ChannelSpec& channel, const std::string& part) {
+  return std::any_of(channel.fields.begin(), channel.fields.end(),
+                     [&](const fields::FieldSpec& f) { return field_reads(f, part); });
+}
+
 double written_quantum(const Job& job, const std::string& channel) {
   const io::GcodeOptions& g = job.output.gcode;
   const io::DialectRules rules = io::dialect_rules(g.dialect, g.esp_decimals, g.power_decimals);
@@ -225,12 +228,8 @@ namespace {
 /// The graded channels whose fields read child part `name`, as job channel indices.
 std::vector<std::size_t> channels_reading(const Job& job, const std::string& name) {
   std::vector<std::size_t> out;
-  for (std::size_t c : graded_job_channels(job)) {
-    const fields::ChannelSpec& spec = job.channels[c];
-    if (std::any_of(spec.fields.begin(), spec.fields.end(),
-                    [&](const fields::FieldSpec& f) { return field_reads(f, name); }))
-      out.push_back(c);
-  }
+  for (std::size_t c : graded_job_channels(job))
+    if (channel_reads_part(job.channels[c], name)) out.push_back(c);
   return out;
 }
 

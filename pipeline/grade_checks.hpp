@@ -52,6 +52,10 @@ void check_children(const io::Job& job, const std::vector<PlacedPart>& parts,
 void grading_warnings(const io::Job& job, const JobResult& result,
                       std::vector<std::string>& warnings);
 
+/// True when a field of `channel` reads part `part`: a region or ramp on it, or an expression
+/// naming `d_<part>`.
+bool channel_reads_part(const fields::ChannelSpec& channel, const std::string& part);
+
 /// The step a channel is written in (10^−decimals of its G-code word), 0 when the dialect
 /// writes it with no word.
 double written_quantum(const io::Job& job, const std::string& channel);

@@ -8,6 +8,7 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "core/parallel.hpp"
+#include "io/gcode_values.hpp"
 #include "io/gcode_writer.hpp"
 #include "io/mesh_writer.hpp"
 #include "pipeline/job_runner.hpp"
@@ -24,30 +25,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-/// True when a field of `channel` reads part `part`: a region or ramp on it, or an expression
-/// naming `d_<part>`.
-bool channel_reads_part(const fields::ChannelSpec& channel, const std::string& part) {
-  const std::string distance = "d_" + part;
-  auto identifier_char = [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
-  };
-  for (const fields::FieldSpec& f : channel.fields) {
-    if (const auto* r = std::get_if<fields::RegionField>(&f.kind); r && r->mesh == part)
-      return true;
-    if (const auto* r = std::get_if<fields::RampField>(&f.kind); r && r->mesh == part)
-      return true;
-    if (const auto* e = std::get_if<fields::ExpressionField>(&f.kind))
-      for (std::size_t at = e->expression.find(distance); at != std::string::npos;
-           at = e->expression.find(distance, at + 1)) {
-        const std::size_t end = at + distance.size();
-        if ((at == 0 || !identifier_char(e->expression[at - 1])) &&
-            (end == e->expression.size() || !identifier_char(e->expression[end])))
-          return true;
-      }
-  }
-  return false;
 }
 
 /// The part a child is seen on: the part it is placed onto, else its parent, else the build.
@@ -159,6 +136,8 @@ void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& 
   // independent, so they are rendered in parallel, the longest first (an emboss map draws every
   // segment of the part, then the G-code).
   auto t0 = Clock::now();
+  // Every graded value inside its channel's range and writable, before anything is rendered.
+  io::check_gcode_values(graded, job.output.gcode, job.channel_ranges, job.source.string());
   std::vector<Render> renders;
   const std::string base = job.name.empty() ? "job" : job.name;
   const std::string gcode_name =
