@@ -1,10 +1,17 @@
 #include "engine/part_placement.hpp"
 
-#include "engine/placement.hpp"
+#include <cmath>
+
+#include "core/format.hpp"
 
 namespace vgrade {
 
 namespace {
+
+std::string vector_text(Vec3 v) {
+  const auto g = [](double c) { return format_g(std::fabs(c) < 5e-5 ? 0.0 : c, 4); };
+  return "[" + g(v.x) + ", " + g(v.y) + ", " + g(v.z) + "]";
+}
 
 class Placer {
  public:
@@ -37,7 +44,36 @@ class Placer {
         if (!hit) throw PlacementError(i, PlacementFault::RayMisses, "the ray misses");
       }
       if (!hit) throw PlacementError(i, PlacementFault::NoSurface, "no surface to place onto");
-      xf = place_on_surface(shaped, *hit, on.embed_depth_mm) * r.shape;
+      SurfacePlacementOptions options;
+      options.face = on.face;
+      options.up = on.up;
+      options.mirror = on.mirror;
+      options.embed_depth_mm = on.embed_depth_mm;
+      SurfacePlacementResult fit = place_on_surface(shaped, *hit, options);
+      switch (fit.fault) {
+        case SurfacePlacementFault::None:
+          break;
+        case SurfacePlacementFault::NoFlatFace:
+          throw PlacementError(i, PlacementFault::NoFlatFace, "the part has no face of non-zero area");
+        case SurfacePlacementFault::NoFaceTowards: {
+          const FlatFace largest = largest_flat_face(shaped);
+          throw PlacementError(i, PlacementFault::NoFaceTowards,
+                               "the part has no flat face whose normal is within " +
+                                   std::to_string(static_cast<int>(kFaceDirectionToleranceDeg)) +
+                                   " degrees of " + vector_text(normalized(*on.face)) +
+                                   " (its largest flat face points along " +
+                                   vector_text(largest.normal) + ")");
+        }
+        case SurfacePlacementFault::UpAlongNormal:
+          throw PlacementError(i, PlacementFault::UpAlongNormal,
+                               "up " + vector_text(normalized(*on.up)) +
+                                   " is along the surface normal " +
+                                   vector_text(fit.surface_normal) + " at " +
+                                   vector_text(fit.contact_point) +
+                                   ", so it gives no direction on the surface");
+      }
+      xf = fit.transform * r.shape;
+      placed_[i].surface = std::move(fit);
     }
     placed_[i].transform = xf;
     placed_[i].mesh = transformed(*r.mesh, xf);

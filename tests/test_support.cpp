@@ -195,4 +195,30 @@ fields::ChannelSpec halo_channel(const std::string& mesh, bool clamp) {
   return ch;
 }
 
+// The caps are convex cells sharing the outline's vertices, so the mesh is watertight.
+TriangleMesh make_letter_f(double thickness) {
+  const std::vector<Vec2> outline = {{0, 0}, {2, 0}, {2, 4}, {5, 4},  {5, 6},  {2, 6}, {2, 8},
+                                     {7, 8}, {7, 10}, {0, 10}, {0, 8}, {0, 6}, {0, 4}};
+  // Convex cells of the cap, counter-clockwise, as indices into the outline.
+  const std::vector<std::vector<int>> cells = {
+      {0, 1, 2, 12}, {12, 2, 5, 11}, {2, 3, 4, 5}, {11, 5, 6, 10}, {9, 10, 6, 7, 8}};
+  TriangleMesh m;
+  const int n = static_cast<int>(outline.size());
+  for (double z : {0.0, thickness})
+    for (const Vec2& p : outline) m.vertices.push_back({p.x, p.y, z});
+  const auto bottom = [](int i) { return static_cast<std::uint32_t>(i); };
+  const auto top = [n](int i) { return static_cast<std::uint32_t>(i + n); };
+  for (const auto& cell : cells)
+    for (std::size_t k = 1; k + 1 < cell.size(); ++k) {
+      m.faces.push_back({top(cell[0]), top(cell[k]), top(cell[k + 1])});
+      m.faces.push_back({bottom(cell[0]), bottom(cell[k + 1]), bottom(cell[k])});
+    }
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    m.faces.push_back({bottom(i), bottom(j), top(j)});
+    m.faces.push_back({bottom(i), top(j), top(i)});
+  }
+  return m;
+}
+
 }  // namespace vgrade::test

@@ -47,6 +47,9 @@ Polygon rect(double x0, double y0, double x1, double y1);
 LayerStack prism_stack(const ExPolygons& section, int layers, double height);
 /// The ring in the opposite orientation (a hole from a contour).
 Polygon reversed(Polygon ring);
+/// A letter F lying flat, readable from above (+Z): stem at x 0..2 (y 0..10), top bar to x 7
+/// at y 8..10, middle bar to x 5 at y 4..6, z 0..thickness; closed and outward (36 mm² faces).
+TriangleMesh make_letter_f(double thickness = 1.0);
 /// Exact volume of the polyhedral mesh (divergence theorem), mm³.
 double mesh_volume(const TriangleMesh& mesh);
 

@@ -6,6 +6,16 @@
 
 using namespace vgrade;
 
+namespace {
+
+SurfacePlacementOptions embedded(double depth_mm) {
+  SurfacePlacementOptions options;
+  options.embed_depth_mm = depth_mm;
+  return options;
+}
+
+}  // namespace
+
 TEST_CASE("largest flat face of a thin plate is one of its big faces", "[engine][placement]") {
   const TriangleMesh plate = test::make_box({0, 0, 0}, {40, 30, 1});
   const FlatFace f = largest_flat_face(plate);
@@ -35,7 +45,7 @@ TEST_CASE("a child placed on a face lies flat against it, sunk by the embed dept
   const TriangleMesh leaf = test::make_box({0, 0, 0}, {40, 30, 2});
   const auto hit = raycast(wall, {80, -50, 70}, {0, 1, 0});
   REQUIRE(hit);
-  const Affine3 xf = place_on_surface(leaf, *hit, 1.5);
+  const Affine3 xf = place_on_surface(leaf, *hit, embedded(1.5)).transform;
   const BBox3 box = transformed(leaf, xf).bbox();
   // Thickness (2 mm) now along y: from -0.5 (outside) to 1.5 (inside the wall).
   CHECK(box.min.y == Approx(-0.5).margin(1e-9));
@@ -51,14 +61,16 @@ TEST_CASE("a placed child keeps its picture upright on a vertical face", "[engin
   TriangleMesh plate = test::make_box({0, 0, 0}, {10, 40, 1});
   const auto hit = raycast(wall, {80, -50, 70}, {0, 1, 0});
   REQUIRE(hit);
-  const Affine3 xf = place_on_surface(plate, *hit, 0.5);
+  const Affine3 xf = place_on_surface(plate, *hit, embedded(0.5)).transform;
   // The child's +Y axis maps onto the job's +Z.
   const Vec3 up = xf.apply_linear({0, 1, 0});
   CHECK(up.z == Approx(1.0).margin(1e-9));
   const BBox3 box = transformed(plate, xf).bbox();
   CHECK(box.size().z == Approx(40.0));
   CHECK(box.size().x == Approx(10.0));
-  // Spinning by 90° turns it on its side.
-  const BBox3 spun = transformed(plate, place_on_surface(plate, *hit, 0.5, 90.0)).bbox();
-  CHECK(spun.size().x == Approx(40.0));
+  // An up along +X turns it on its side.
+  SurfacePlacementOptions sideways = embedded(0.5);
+  sideways.up = Vec3{1, 0, 0};
+  const Affine3 side = place_on_surface(plate, *hit, sideways).transform;
+  CHECK(transformed(plate, side).bbox().size().x == Approx(40.0));
 }
