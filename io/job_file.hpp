@@ -51,14 +51,19 @@ struct PartTransform {
 };
 
 /// Placement helper (parsed and validated here; the placement itself is computed later): put
-/// the part on the surface of part `onto` at `point`, or where `ray` first hits it, sunk
-/// `embed_depth_mm` into the surface.
+/// the part on the surface of part `onto` at `point`, or where `ray` first hits it, its contact
+/// face against the surface, its own up along `up`, sunk `embed_depth_mm` into the surface
+/// (engine/placement.hpp; docs/job-format.md, "place").
 struct Placement {
   std::string onto;
   std::optional<Vec3> point;          ///< job frame, mm
   std::optional<Vec3> ray_origin;     ///< job frame, mm (set together with ray_direction)
   std::optional<Vec3> ray_direction;  ///< unit vector
   double embed_depth_mm = 0.0;        ///< ≥ 0
+  std::optional<Vec3> face;  ///< unit, the part's own frame (after its scale and rotations);
+                             ///< unset = "largest"
+  std::optional<Vec3> up;    ///< unit, job frame; unset = +Z (+Y on a horizontal surface)
+  bool mirror = false;       ///< place the mirror image
 };
 
 /// Path-shaping overrides inside a settings part (unset = the process value).

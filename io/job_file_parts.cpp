@@ -8,8 +8,35 @@ namespace vgrade::io::job_file_impl {
 
 namespace {
 
+// "+x" .. "-z" as a unit vector; nullopt for any other string.
+std::optional<Vec3> axis_named(const std::string& s) {
+  static const std::pair<const char*, Vec3> kAxes[] = {{"+x", {1, 0, 0}}, {"-x", {-1, 0, 0}},
+                                                       {"+y", {0, 1, 0}}, {"-y", {0, -1, 0}},
+                                                       {"+z", {0, 0, 1}}, {"-z", {0, 0, -1}}};
+  for (const auto& [name, axis] : kAxes)
+    if (s == name) return axis;
+  return std::nullopt;
+}
+
+// A direction: an axis name ("+x" .. "-z") or a non-zero [x, y, z], normalised. With
+// `largest_allowed`, "largest" gives nullopt.
+std::optional<Vec3> direction_at(const Context& ctx, const Json& j, const std::string& path,
+                                 bool largest_allowed) {
+  std::vector<std::string> names = {"+x", "-x", "+y", "-y", "+z", "-z"};
+  if (largest_allowed) names.insert(names.begin(), "largest");
+  const std::string expected =
+      "expected one of " + join(names, " | ") + " or a non-zero [x, y, z]";
+  if (j.is_array()) return normalized(vec3_at(ctx, j, path, true));
+  if (!j.is_string()) ctx.fail(path, expected + ", got " + type_phrase(j));
+  const std::string s = j.get<std::string>();
+  if (largest_allowed && s == "largest") return std::nullopt;
+  if (const auto axis = axis_named(s)) return axis;
+  ctx.fail(path, in_quotes(s) + " is not one of " + join(names, " | ") + did_you_mean(s, names) +
+                     " (or give a non-zero [x, y, z])");
+}
+
 std::optional<Placement> parse_place(const Context& ctx, const Json& j, const std::string& path) {
-  ObjectReader r(ctx, j, path, {"onto", "point", "ray", "embed_depth_mm"});
+  ObjectReader r(ctx, j, path, {"onto", "point", "ray", "embed_depth_mm", "face", "up", "mirror"});
   Placement p;
   p.onto = r.required_string("onto");
   if (r.has("point") == r.has("ray")) ctx.fail(path, "give exactly one of point or ray");
@@ -21,6 +48,9 @@ std::optional<Placement> parse_place(const Context& ctx, const Json& j, const st
         normalized(vec3_at(ctx, ray.required("direction"), ray.at("direction"), true));
   }
   p.embed_depth_mm = r.number("embed_depth_mm", 0.0, Range::non_negative(1e4));
+  if (r.has("face")) p.face = direction_at(ctx, r.get("face"), r.at("face"), true);
+  if (r.has("up")) p.up = direction_at(ctx, r.get("up"), r.at("up"), false);
+  p.mirror = r.boolean("mirror", false);
   return p;
 }
 

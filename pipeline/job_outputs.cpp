@@ -147,6 +147,7 @@ void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& 
                     result.plan, result.grade, summary.warnings, result.graded_channels};
   if (result.fields) ri.fields = &result.fields->report();
   if (!result.clipping.parts.empty()) ri.clipping = &result.clipping;
+  ri.placements = placement_reports(job, result.parts);
   renders.push_back({"report.json", 0, [&, ri] { return run_report_json(ri); }});
   if (options.previews) add_preview_renders(result, options, renders);
   const auto files = render_all(renders);

@@ -88,6 +88,9 @@ std::vector<PlacementRequest> placement_requests(const Job& job,
     on.ray_origin = part.place->ray_origin;
     on.ray_direction = part.place->ray_direction;
     on.embed_depth_mm = part.place->embed_depth_mm;
+    on.face = part.place->face;
+    on.up = part.place->up;
+    on.mirror = part.place->mirror;
     r.onto = on;
   }
   return requests;
@@ -139,6 +142,13 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
       case PlacementFault::NoSurface:
         throw InputError(job.source.string(), part_field(e.part(), "place"),
                          "part '" + onto + "' has no surface to place onto");
+      case PlacementFault::NoFlatFace:
+      case PlacementFault::NoFaceTowards:
+        throw InputError(job.source.string(), part_field(e.part(), "place.face"),
+                         "part '" + part.name + "': " + e.what());
+      case PlacementFault::UpAlongNormal:
+        throw InputError(job.source.string(), part_field(e.part(), "place.up"),
+                         "part '" + part.name + "' on '" + onto + "': " + e.what());
     }
     throw;
   }
@@ -148,6 +158,7 @@ std::vector<PlacedPart> load_and_place_parts(const Job& job, std::vector<std::st
     parts[i].role = job.parts[i].role;
     parts[i].transform = placed[i].transform;
     parts[i].mesh = std::move(placed[i].mesh);
+    parts[i].placement = std::move(placed[i].surface);
   }
   // A child or settings part that misses the build part can only be a mistake.
   const Part& build = job.build_part();

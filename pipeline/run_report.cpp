@@ -210,6 +210,7 @@ std::string run_report_json(const RunReportInput& in) {
                {"travel_paths", in.plan.travel_paths},     {"skin_layers", in.plan.skin_layers},
                {"dropped_paths", in.plan.dropped_paths}};
   j["regions"] = regions_json(in);
+  if (!in.placements.empty()) j["placements"] = placements_json(in.placements);
   if (in.clipping) j["clipping"] = clipping_json(*in.clipping);
   if (in.fields) j["fields"] = fields_json(*in.fields);
 

@@ -14,6 +14,7 @@
 #include "engine/toolpath.hpp"
 #include "fields/field_set.hpp"
 #include "io/job_file.hpp"
+#include "pipeline/placement_report.hpp"
 
 namespace vgrade::pipeline {
 
@@ -30,6 +31,8 @@ struct RunReportInput {
   const fields::FieldSetReport* fields = nullptr;
   /// What the clipping parts removed (null: the job has none, and report.json says nothing).
   const ClippingReport* clipping = nullptr;
+  /// The parts placed onto surfaces (empty: none, and report.json says nothing).
+  std::vector<PartPlacementReport> placements;
 };
 
 /// The report as JSON text (2-space indent, keys in a fixed order, trailing newline).

@@ -6,6 +6,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "engine/grading.hpp"
 #include "engine/layer_stack.hpp"
 #include "engine/path_planner.hpp"
+#include "engine/placement.hpp"
 #include "engine/slicer.hpp"
 #include "engine/toolpath.hpp"
 #include "fields/field_set.hpp"
@@ -30,6 +32,9 @@ struct PlacedPart {
   io::PartRole role = io::PartRole::Build;
   TriangleMesh mesh;
   Affine3 transform;  ///< file coordinates → job frame
+  /// What the placement helper chose for a part placed onto a surface (report.json's
+  /// "placements"); unset for other parts.
+  std::optional<SurfacePlacementResult> placement;
 };
 
 /// Place: loads every part's mesh and places it (own transform, parent composition, placement
