@@ -32,7 +32,7 @@ struct RunReportInput {
   /// What the clipping parts removed (null: the job has none, and report.json says nothing).
   const ClippingReport* clipping = nullptr;
   /// The parts placed onto surfaces (empty: none, and report.json says nothing).
-  std::vector<PartPlacementReport> placements;
+  std::vector<PartPlacementReport> placements{};
 };
 
 /// The report as JSON text (2-space indent, keys in a fixed order, trailing newline).

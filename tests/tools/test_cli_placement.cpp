@@ -20,14 +20,14 @@ using Json = nlohmann::ordered_json;
 namespace {
 
 /// A 60 x 8 x 40 mm wall with the letter F (scaled 3x, 3 mm thick) placed on its front face
-/// (y = 0, facing -y) by a ray at x 30, z 20, sunk 1.5 mm; `place` entries override the place
-/// object. ESP 1.5 inside the F.
+/// (y = 0, facing -y) by a ray at x 30, z 20, sunk 3 mm (so the front bead, at y = 2, crosses
+/// it); `place` entries override the place object. ESP 1.5 inside the F.
 Json f_on_wall_job(const fs::path& dir, const Json& place_overrides) {
   vgrade::io::write_binary_stl(dir / "wall.stl", vgrade::test::make_box({0, 0, 0}, {60, 8, 40}));
   vgrade::io::write_binary_stl(dir / "f.stl", vgrade::test::make_letter_f());
   Json place = {{"onto", "wall"},
                 {"ray", {{"origin", {30, -50, 20}}, {"direction", {0, 1, 0}}}},
-                {"embed_depth_mm", 1.5}};
+                {"embed_depth_mm", 3.0}};
   for (auto it = place_overrides.begin(); it != place_overrides.end(); ++it)
     place[it.key()] = it.value();
   return {{"version", 1},
@@ -101,7 +101,7 @@ TEST_CASE("run: report.json gives the placement used, and mirror flips the F", "
 
   // By hand: seen from the front (looking along +y), the F's +x goes right (+x), its +y up
   // (+z), its readable +z side out (-y): linear part 3 · (x, -z, y). The bottom face's
-  // centroid (the F's area centroid, 86/36 and 220/36 before scaling) lands 1.5 mm into the
+  // centroid (the F's area centroid, 86/36 and 220/36 before scaling) lands 3 mm into the
   // wall at the hit point (30, 0, 20).
   const double cx = 86.0 / 36.0, cy = 220.0 / 36.0;
   for (const Run* run : {&plain, &mirrored}) {
@@ -138,14 +138,15 @@ TEST_CASE("run: report.json gives the placement used, and mirror flips the F", "
                            want[1][(i + 2) % 3] * want[2][(i + 1) % 3]);
     CHECK((det < 0) == mirror);
     const double centre[3] = {cx, cy, 0};
-    const double hit[3] = {30, 1.5, 20};
+    const double hit[3] = {30, 3, 20};
     for (int i = 0; i < 3; ++i) {
       double v = t[i][3].get<double>();
       for (int k = 0; k < 3; ++k) v += t[i][k].get<double>() * centre[k];
       CHECK(v == Approx(hit[i]).margin(1e-5));
     }
   }
-  // The mirrored F is embossed elsewhere on the wall, so the G-code differs.
+  // The F is embossed, and the mirrored F elsewhere on the wall, so the G-code differs.
+  CHECK(plain.gcode.find("ESP1.50") != std::string::npos);
   CHECK(plain.gcode != mirrored.gcode);
   fs::remove_all(root);
 }
