@@ -15,6 +15,7 @@
 #include "fields/field_set.hpp"
 #include "io/job_file.hpp"
 #include "pipeline/grade_checks.hpp"
+#include "pipeline/placement_report.hpp"
 
 namespace vgrade::pipeline {
 
@@ -33,6 +34,8 @@ struct RunReportInput {
   const ClippingReport* clipping = nullptr;
   /// What each child part modulated (null or empty: no "children" entry).
   const std::vector<ChildCoverage>* children = nullptr;
+  /// The parts placed onto surfaces (empty: none, and report.json says nothing).
+  std::vector<PartPlacementReport> placements{};
 };
 
 /// The report as JSON text (2-space indent, keys in a fixed order, trailing newline).
