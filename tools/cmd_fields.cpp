@@ -1,6 +1,10 @@
 // vgrade fields slice: sample a job's fields on a plane → EXR (+ PNG preview, + .vdb grids).
 #include <cstdio>
+#include <algorithm>
+#include <cmath>
 #include <memory>
+
+#include <nlohmann/json.hpp>
 
 #include "core/parallel.hpp"
 #include "pipeline/field_slice.hpp"
@@ -32,17 +36,51 @@ void run(const FieldsSliceArgs& a, Context& ctx) {
   const pipeline::FieldSlice slice = pipeline::slice_fields(job, options);
   // Everything is computed; now write (each file atomically).
   pipeline::write_field_slice_exr(slice, a.exr, a.plane);
-  std::printf("wrote %s: %d x %d pixels of %.3f mm, channels:", a.exr.c_str(), slice.width,
-              slice.height, slice.pixel_mm);
-  for (const auto& n : slice.names) std::printf(" %s", n.c_str());
-  std::printf("\n");
+  std::vector<std::string> written{a.exr};
   if (!a.png.empty()) {
     pipeline::write_field_slice_png(slice, a.png);
-    std::printf("wrote %s\n", a.png.c_str());
+    written.push_back(a.png);
   }
   if (!a.vdb.empty()) {
     pipeline::write_job_grids_vdb(job, a.vdb, options.progress);
-    std::printf("wrote %s\n", a.vdb.c_str());
+    written.push_back(a.vdb);
+  }
+  if (ctx.json) {
+    nlohmann::ordered_json j;
+    j["ok"] = true;
+    j["files"] = written;
+    j["width"] = slice.width;
+    j["height"] = slice.height;
+    j["pixel_mm"] = slice.pixel_mm;
+    j["origin"] = {slice.origin.x, slice.origin.y, slice.origin.z};
+    j["u_axis"] = {slice.u_axis.x, slice.u_axis.y, slice.u_axis.z};
+    j["v_axis"] = {slice.v_axis.x, slice.v_axis.y, slice.v_axis.z};
+    j["layer"] = slice.layer;
+    nlohmann::ordered_json channels = nlohmann::ordered_json::array();
+    for (std::size_t c = 0; c < slice.names.size(); ++c) {
+      float lo = INFINITY, hi = -INFINITY;
+      std::size_t finite = 0;
+      for (float v : slice.values[c])
+        if (std::isfinite(v)) {
+          lo = std::min(lo, v);
+          hi = std::max(hi, v);
+          ++finite;
+        }
+      nlohmann::ordered_json ch = {{"name", slice.names[c]},
+                                   {"distance", static_cast<bool>(slice.is_distance[c])},
+                                   {"finite_pixels", finite}};
+      ch["min"] = finite ? nlohmann::ordered_json(lo) : nlohmann::ordered_json(nullptr);
+      ch["max"] = finite ? nlohmann::ordered_json(hi) : nlohmann::ordered_json(nullptr);
+      channels.push_back(ch);
+    }
+    j["channels"] = channels;
+    print_json(j.dump());
+  } else {
+    std::printf("wrote %s: %d x %d pixels of %.3f mm, channels:", a.exr.c_str(), slice.width,
+                slice.height, slice.pixel_mm);
+    for (const auto& n : slice.names) std::printf(" %s", n.c_str());
+    std::printf("\n");
+    for (std::size_t i = 1; i < written.size(); ++i) std::printf("wrote %s\n", written[i].c_str());
   }
   ctx.exit_code = 0;
 }
@@ -69,6 +107,9 @@ void add_fields_command(CLI::App& app, Context& ctx) {
                   "Also write every part's distance grid (sdf.<part>) to this .vdb file");
   cmd->add_option("--threads", a->threads, "Worker threads (0 = all cores)");
   cmd->add_flag("--progress", a->progress, "Show progress even when stderr is not a terminal");
+  cmd->add_flag("--json", ctx.json,
+                "Print one JSON object on stdout: files, size, frame (origin, axes, pixel_mm),\n"
+                "layer and per channel its min, max and finite pixels");
   cmd->callback([a, &ctx] { run(*a, ctx); });
 }
 

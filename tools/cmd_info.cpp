@@ -100,7 +100,7 @@ void add_info_command(CLI::App& app, Context& ctx) {
       "An open, non-manifold or inverted mesh prints warnings on stderr but exits 0;\n"
       "an unreadable file exits 2.");
   cmd->add_option("mesh", options->mesh_path, "Mesh file (.stl, .obj, .ply, .off)")->required();
-  cmd->add_flag("--json", options->json,
+  cmd->add_flag("--json", ctx.json,
                 "Print one JSON object (triangles, vertices, bbox_min, bbox_max, volume_mm3,\n"
                 "area_mm2, components, boundary_edges, non_manifold_edges, degenerate_faces,\n"
                 "inconsistent_edges, watertight, format, warnings) on stdout");
@@ -109,6 +109,7 @@ void add_info_command(CLI::App& app, Context& ctx) {
       "  vgrade info part.stl\n"
       "  vgrade info --json part.obj > part-info.json\n");
   cmd->callback([options, &ctx] {
+    options->json = ctx.json;
     run_info(*options);
     ctx.exit_code = 0;
   });

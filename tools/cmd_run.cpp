@@ -2,6 +2,8 @@
 #include <cstdio>
 #include <memory>
 
+#include <nlohmann/json.hpp>
+
 #include "core/format.hpp"
 #include "core/parallel.hpp"
 #include "io/job_file.hpp"
@@ -39,7 +41,27 @@ void run(const RunArgs& args, Context& ctx) {
   if (s.grid_file_errors > 0)
     warn(std::to_string(s.grid_file_errors) + " distance grids could not be written to " +
          args.grid_cache + " (the run is complete; they are built again next time)");
-  if (!args.quiet) {
+  if (ctx.json) {
+    nlohmann::ordered_json j;
+    j["ok"] = true;
+    j["job"] = job.name;
+    j["layers"] = s.layers;
+    j["segments_planned"] = s.segments_planned;
+    j["segments_graded"] = s.segments_graded;
+    j["deposition_length_mm"] = s.deposition_length_mm;
+    j["modulated_length_mm"] = s.modulated_length_mm;
+    j["files"] = nlohmann::ordered_json::array();
+    for (const auto& f : s.files) j["files"].push_back(f.string());
+    j["warnings"] = s.warnings;
+    j["timings_s"] = {{"load", s.timings.load_s},     {"slice", s.timings.slice_s},
+                      {"plan", s.timings.plan_s},     {"fields", s.timings.fields_s},
+                      {"grade", s.timings.grade_s},   {"write", s.timings.write_s}};
+    if (!args.grid_cache.empty())
+      j["grid_cache"] = {{"read", s.grid_files_read},
+                         {"written", s.grid_files_written},
+                         {"errors", s.grid_file_errors}};
+    print_json(j.dump());
+  } else if (!args.quiet) {
     std::string out = "vgrade run: " + job.name + ": " + std::to_string(s.layers) + " layers, " +
                       std::to_string(s.segments_planned) + " segments planned, " +
                       std::to_string(s.segments_graded) + " after grading, deposition ";
@@ -90,6 +112,10 @@ void add_run_command(CLI::App& app, Context& ctx) {
                   "written after; outputs are the same with or without it)");
   cmd->add_flag("--progress", args->progress, "Show progress even when stderr is not a terminal");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
+  cmd->add_flag("--json", ctx.json,
+                "Print one JSON object on stdout instead of the summary: ok, job, layers,\n"
+                "segments, lengths, files, warnings, timings (an error too: ok false and its\n"
+                "file, field, message)");
   cmd->add_flag("--strict", args->strict,
                 "Treat every warning as an error: exit code 2 and nothing written");
   cmd->callback([args, &ctx] { run(*args, ctx); });

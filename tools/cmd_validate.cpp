@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <memory>
 
+#include <nlohmann/json.hpp>
+
 #include "io/job_file.hpp"
 #include "pipeline/job_runner.hpp"
 #include "tools/commands.hpp"
@@ -21,18 +23,29 @@ void add_validate_command(CLI::App& app, Context& ctx) {
       "built). Exit 0 when valid, 2 with the first error otherwise.");
   cmd->add_option("file", *path, "Job file (JSON)")->required();
   cmd->add_flag("--syntax-only", *quick, "Only parse and validate the JSON (no mesh loading)");
+  cmd->add_flag("--json", ctx.json,
+                "Print one JSON object on stdout: ok, file, job, parts, channels, warnings,\n"
+                "syntax_only (an error too: ok false and the error's file, field, message)");
   cmd->callback([path, quick, &ctx] {
     const io::Job job = io::load_job(*path);
-    std::size_t warnings = 0;
-    if (!*quick) {
-      std::vector<std::string> w;
-      pipeline::check_job(job, &w);
-      for (const auto& s : w) warn(s);
-      warnings = w.size();
+    std::vector<std::string> w;
+    if (!*quick) pipeline::check_job(job, &w);
+    for (const auto& s : w) warn(s);
+    if (ctx.json) {
+      nlohmann::ordered_json j;
+      j["ok"] = true;
+      j["file"] = *path;
+      j["job"] = job.name;
+      j["parts"] = job.parts.size();
+      j["channels"] = job.channels.size();
+      j["warnings"] = w;
+      j["syntax_only"] = *quick;
+      print_json(j.dump());
+    } else {
+      std::printf("%s: valid job '%s' (%zu parts, %zu channels%s)\n", path->c_str(),
+                  job.name.c_str(), job.parts.size(), job.channels.size(),
+                  w.empty() ? "" : ", with warnings");
     }
-    std::printf("%s: valid job '%s' (%zu parts, %zu channels%s)\n", path->c_str(),
-                job.name.c_str(), job.parts.size(), job.channels.size(),
-                warnings ? ", with warnings" : "");
     ctx.exit_code = 0;
   });
 }

@@ -13,7 +13,17 @@ namespace vgrade::cli {
 
 struct Context {
   int exit_code = 0;
+  /// A command's --json: its summary is one JSON object on stdout, and so is an error
+  /// ({"ok": false, "error": {"file", "field", "message"}}) besides the line on stderr.
+  bool json = false;
 };
+
+/// Prints a dumped JSON object and a newline on stdout.
+void print_json(const std::string& dumped);
+
+/// The --json form of an input error: {"ok": false, "error": {"file", "field", "message",
+/// "text"}} on stdout (`text`: the whole line as stderr shows it).
+void print_json_error(const InputError& e, const std::string& text);
 
 /// `vgrade info MESH [--json]` (cmd_info.cpp).
 void add_info_command(CLI::App& app, Context& ctx);

@@ -38,7 +38,9 @@ int main(int argc, char** argv) {
     app.exit(e);
     return 2;
   } catch (const vgrade::InputError& e) {
-    std::cerr << "vgrade: error: " << vgrade::cli::as_typed(e) << "\n";
+    const std::string text = vgrade::cli::as_typed(e);
+    std::cerr << "vgrade: error: " << text << "\n";
+    if (ctx.json) vgrade::cli::print_json_error(e, text);
     return 2;
   } catch (const vgrade::Cancelled& e) {
     std::cerr << "vgrade: " << e.what() << " (nothing was written)\n";

@@ -6,6 +6,8 @@
 #include <mutex>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "tools/commands.hpp"
 
 namespace vgrade::cli {
@@ -77,6 +79,19 @@ std::string as_typed(const InputError& e) {
 
 void warn(const std::string& message) {
   std::fprintf(stderr, "vgrade: warning: %s\n", message.c_str());
+}
+
+void print_json(const std::string& dumped) {
+  std::fputs(dumped.c_str(), stdout);
+  std::fputc('\n', stdout);
+}
+
+void print_json_error(const InputError& e, const std::string& text) {
+  nlohmann::ordered_json j;
+  j["ok"] = false;
+  j["error"] = {{"file", e.source()}, {"field", e.field()}, {"message", e.message()},
+                {"text", text}};
+  print_json(j.dump());
 }
 
 }  // namespace vgrade::cli
