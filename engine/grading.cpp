@@ -26,6 +26,29 @@ using grading::PathGeometry;
 using grading::Piece;
 using grading::Reference;
 
+/// The grade's piece budget, shared by all tasks: pieces written (after merging) up to
+/// GradeOptions::max_pieces, and pieces fitted or made by ramps before merging up to
+/// kFitBudgetFactor times that (the time and memory the fit itself may take).
+struct PieceBudget {
+  static constexpr std::size_t kFitBudgetFactor = 4;
+  std::size_t max_pieces = 0;
+  std::atomic<std::size_t> fitted{0};
+  std::atomic<std::size_t> written{0};
+  std::atomic<bool> exceeded{false};
+
+  std::size_t fit_limit() const { return kFitBudgetFactor * max_pieces; }
+  /// Adds `n` to `counter`; false (and exceeded) when that passes `limit`.
+  bool spend(std::atomic<std::size_t>& counter, std::size_t n, std::size_t limit) {
+    if (counter.fetch_add(n, std::memory_order_relaxed) + n <= limit) return true;
+    exceeded = true;
+    return false;
+  }
+  std::size_t fit_left() const {
+    const std::size_t used = fitted.load(std::memory_order_relaxed);
+    return used < fit_limit() ? fit_limit() - used : 0;
+  }
+};
+
 /// Per-layer accumulators, reduced in layer order at the end.
 struct LayerStats {
   std::size_t segments_in = 0;
@@ -44,16 +67,17 @@ class PathGrader {
   /// measures against.
   PathGrader(const GradeOptions& options, std::span<const double> tolerances,
              const ChannelSchema& schema, ChannelSampler& sampler, LayerStats& stats,
-             std::atomic<std::size_t>& pieces_made)
+             PieceBudget& budget)
       : options_(options),
         tolerances_(tolerances),
-        pieces_made_(pieces_made),
+        budget_(budget),
         schema_(schema),
         stats_(stats),
         fitter_(options, schema, sampler, stats.samples) {
     work_.resize(options.channels.size());
     refs_.resize(options.channels.size());
     emitted_.resize(options.channels.size());
+    emitted_off_.resize(options.channels.size());
   }
 
   /// Grades one path; returns false, emitting nothing, when the grade's piece budget is spent
@@ -81,20 +105,20 @@ class PathGrader {
       const double out_fit = grading::measure_deviation(ref, w.pieces, tol).out_mm();
       grading::apply_lead(ch, geometry.cumulative(), speeds, w.pieces);
       const double out_lead = grading::measure_deviation(ref, w.pieces, tol).out_mm();
-      if (!spend(c, w.pieces.size())) return false;
-      const std::size_t made = pieces_made_.load(std::memory_order_relaxed);
-      const std::size_t left = made < options_.max_pieces ? options_.max_pieces - made : 0;
+      if (!spend(budget_.fitted, c, w.pieces.size(), budget_.fit_limit())) return false;
       const std::size_t before_ramp = w.pieces.size();
-      if (!grading::apply_ramp(ch, options_.min_segment_mm, left + before_ramp, w.pieces)) {
-        // Past the budget as if the ramp had been made.
-        pieces_made_.fetch_add(options_.max_pieces + 1, std::memory_order_relaxed);
+      if (!grading::apply_ramp(ch, options_.min_segment_mm, budget_.fit_left() + before_ramp,
+                               w.pieces)) {
+        budget_.exceeded = true;  // refused before the ramp's pieces were made
         over_budget_ = c;
         return false;
       }
-      if (!spend(c, w.pieces.size() - before_ramp)) return false;
+      if (!spend(budget_.fitted, c, w.pieces.size() - before_ramp, budget_.fit_limit()))
+        return false;
       const double out_ramp = grading::measure_deviation(ref, w.pieces, tol).out_mm();
       st.merged_short += grading::merge_short(options_.min_segment_mm, ch.tolerance, ref, w.pieces);
       grading::quantize_pieces(ch.quantum, nominal, w.pieces);
+      if (!spend(budget_.written, c, w.pieces.size(), budget_.max_pieces)) return false;
       const double out_merge = grading::measure_deviation(ref, w.pieces, tol).out_mm();
       st.out_of_tolerance_mm.fit += out_fit;
       st.out_of_tolerance_mm.lead += out_lead - out_fit;
@@ -120,9 +144,9 @@ class PathGrader {
   std::optional<std::size_t> over_budget_channel() const { return over_budget_; }
 
  private:
-  bool spend(std::size_t c, std::size_t pieces) {
-    if (pieces_made_.fetch_add(pieces, std::memory_order_relaxed) + pieces <= options_.max_pieces)
-      return true;
+  bool spend(std::atomic<std::size_t>& counter, std::size_t c, std::size_t pieces,
+             std::size_t limit) {
+    if (budget_.spend(counter, pieces, limit)) return true;
     over_budget_ = c;
     return false;
   }
@@ -136,7 +160,6 @@ class PathGrader {
       if ((continuous_start || continuous_end) && p.s1 > p.s0)
         stats_.shortest_continuous[c] = std::min(stats_.shortest_continuous[c], p.s1 - p.s0);
     }
-    st.pieces += w.pieces.size();
   }
 
   void emit(const LayerToolpaths& in, const Path& path, const PathGeometry& geometry,
@@ -171,6 +194,7 @@ class PathGrader {
         out.channel_values.push_back(in.channel_values[(path.first + src_seg) * cc + k]);
     };
     for (auto& e : emitted_) e.clear();
+    for (auto& e : emitted_off_) e.clear();
     auto set_segment_values = [&](double s0, double s1) {
       // The segment starting at the previously pushed point, and the emitted pieces as stored.
       const std::size_t idx = out.points.size() - 1;
@@ -182,10 +206,12 @@ class PathGrader {
         // decimals when there is one (the piece's value was rounded to it).
         const double written = options_.channels[c].quantum > 0.0 ? value : static_cast<double>(v);
         std::vector<Piece>& e = emitted_[c];
-        if (!e.empty() && e.back().value == written)
+        if (!e.empty() && e.back().value == written) {
           e.back().s1 = s1;
-        else
+        } else {
           e.push_back({s0, s1, written, false});
+          emitted_off_[c].push_back(schema_.off_nominal(options_.channels[c].schema_index, v));
+        }
       }
     };
     const std::size_t last = path.count - 1;
@@ -212,7 +238,6 @@ class PathGrader {
   void account_emitted(const LayerToolpaths& in, const PathGeometry& geometry) {
     for (std::size_t c = 0; c < options_.channels.size(); ++c) {
       ChannelGradeStats& st = stats_.channels[c];
-      const double nominal = schema_.nominal[options_.channels[c].schema_index];
       const Deviation d = grading::measure_deviation(refs_[c], emitted_[c], tolerances_[c]);
       st.graded_length_mm += d.length_mm;
       st.within_tolerance_mm += d.within_mm;
@@ -222,24 +247,27 @@ class PathGrader {
         st.max_deviation = d.max;
         st.max_deviation_at = {in.index, geometry.machine_at(d.max_s)};
       }
-      for (const Piece& p : emitted_[c]) {
+      st.pieces += emitted_[c].size();
+      for (std::size_t k = 0; k < emitted_[c].size(); ++k) {
+        const Piece& p = emitted_[c][k];
         st.min_value = std::min(st.min_value, p.value);
         st.max_value = std::max(st.max_value, p.value);
-        if (std::fabs(p.value - nominal) > 1e-12) st.modulated_length_mm += p.s1 - p.s0;
+        if (emitted_off_[c][k]) st.modulated_length_mm += p.s1 - p.s0;
       }
     }
   }
 
   const GradeOptions& options_;
   std::span<const double> tolerances_;
-  std::atomic<std::size_t>& pieces_made_;
+  PieceBudget& budget_;
   std::optional<std::size_t> over_budget_;
   const ChannelSchema& schema_;
   LayerStats& stats_;
   grading::PieceFitter fitter_;
   std::vector<ChannelWork> work_;
   std::vector<Reference> refs_;
-  std::vector<std::vector<Piece>> emitted_;
+  std::vector<std::vector<Piece>> emitted_;      ///< per channel, as written
+  std::vector<std::vector<char>> emitted_off_;  ///< per emitted piece: off nominal as stored
   std::vector<double> stage_out_ = std::vector<double>(options_.channels.size(), 0.0);
   std::vector<double> breaks_;
 };
@@ -264,7 +292,7 @@ void copy_path(const LayerToolpaths& in, const Path& path, LayerToolpaths& out) 
 /// piece budget, if one did (the layer is then incomplete).
 bool grade_layer(const Toolpaths& paths, const LayerToolpaths& in, const GradeOptions& options,
                  std::span<const double> tolerances, ChannelSampler* sampler, bool cancelled,
-                 std::atomic<std::size_t>& pieces_made, LayerToolpaths& out, LayerStats& st,
+                 PieceBudget& budget, LayerToolpaths& out, LayerStats& st,
                  std::optional<std::size_t>& over_budget) {
   const std::size_t nc = options.channels.size();
   st.channels.assign(nc, ChannelGradeStats{});
@@ -281,7 +309,7 @@ bool grade_layer(const Toolpaths& paths, const LayerToolpaths& in, const GradeOp
     out = in;
     return false;
   }
-  PathGrader grader(options, tolerances, paths.channels, *sampler, st, pieces_made);
+  PathGrader grader(options, tolerances, paths.channels, *sampler, st, budget);
   for (const Path& p : in.paths) {
     if ((p.kind == PathKind::Travel && !options.grade_travel) || p.count < 2) {
       copy_path(in, p, out);
@@ -375,7 +403,8 @@ Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
   const std::size_t nc = options.channels.size();
   std::atomic<std::size_t> done{0};
   std::atomic<bool> cancelled{false};
-  std::atomic<std::size_t> pieces_made{0};
+  PieceBudget budget;
+  budget.max_pieces = options.max_pieces;
   std::vector<std::optional<std::size_t>> over_budget(paths.layers.size());
 
   for_each_range(
@@ -384,9 +413,9 @@ Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
         std::unique_ptr<ChannelSampler> sampler = nc > 0 ? make_sampler() : nullptr;
         for (std::size_t li = begin; li < end; ++li) {
           const bool stop = cancelled.load(std::memory_order_relaxed) ||
-                            pieces_made.load(std::memory_order_relaxed) > options.max_pieces;
+                            budget.exceeded.load(std::memory_order_relaxed);
           if (!grade_layer(paths, paths.layers[li], fit, tolerances, sampler.get(), stop,
-                           pieces_made, out.layers[li], stats[li], over_budget[li]))
+                           budget, out.layers[li], stats[li], over_budget[li]))
             continue;
           const std::size_t n = ++done;
           if (!report_progress(progress, "grading", static_cast<double>(n) / paths.layers.size()))
@@ -397,7 +426,7 @@ Toolpaths grade_toolpaths(const Toolpaths& paths, const GradeOptions& options,
   // A cancelled grade has no result: half-graded layers must not reach a writer.
   if (cancelled) throw Cancelled("grading");
   // Nor has one over its budget; the first layer (in order) that hit it names the channel.
-  if (pieces_made.load() > options.max_pieces) {
+  if (budget.exceeded.load()) {
     std::size_t channel = 0;
     for (const auto& c : over_budget)
       if (c) {

@@ -13,9 +13,9 @@
 /// `locate_tolerance_mm` (a region's zero crossing of the interpolated SDF), and the samples are
 /// fitted greedily by constant pieces whose value stays within the channel's tolerance of every
 /// sample. Then set-point changes move `lead_mm` earlier along the path, jumps become ramps,
-/// pieces shorter than `min_segment_mm` are removed where that costs the least worst deviation
-/// (grading_pieces.hpp: merge_short), values are rounded to the step the output writes, and the
-/// breakpoints of all channels become new points on the path.
+/// pieces shorter than `min_segment_mm` are shared between their neighbours where that leaves
+/// the least path out of tolerance (grading_pieces.hpp: merge_short), values are rounded to the
+/// step the output writes, and the breakpoints of all channels become new points on the path.
 ///
 /// Every figure of the report's deviation is measured on what is emitted (after all of that,
 /// the values as stored for writing) against the field as the grader knows it along the path:
@@ -90,8 +90,10 @@ struct GradeOptions {
   double locate_tolerance_mm = 1e-3; ///< precision of a located jump
   double min_segment_mm = 0.0;       ///< shortest constant piece (controller resolution)
   bool grade_travel = false;         ///< travel paths are never graded unless set
-  /// Most constant pieces the grade may make, over all channels and layers (each becomes at
-  /// least one point of the output); past it grade_toolpaths throws GradeBudgetExceeded.
+  /// Most constant pieces the grade may write, over all channels and layers, after merging
+  /// (each becomes at least one point of the output); the fit and ramps may make 4 times as
+  /// many before merging. Past either grade_toolpaths throws GradeBudgetExceeded (ramps are
+  /// counted before they are built).
   std::size_t max_pieces = 10'000'000;
 };
 
@@ -119,8 +121,9 @@ struct DeviationCauses {
   double ramp = 0.0;         ///< set-point ramps replacing jumps
   double min_segment = 0.0;  ///< pieces shorter than min_segment_mm removed, and the
                              ///< rounding to the output's decimals
-  double output = 0.0;       ///< where channels' changes closer than min_segment_mm share one
-                             ///< point on the path (the last change point written wins)
+  double output = 0.0;       ///< as written: a change closer than min_segment_mm to the
+                             ///< previous change point kept (of any channel) is not written,
+                             ///< each segment taking every channel's value at its middle
   double total() const { return fit + lead + ramp + min_segment + output; }
 };
 

@@ -46,22 +46,6 @@ std::size_t Reference::find(double s) const {
   return static_cast<std::size_t>(it - segments_.begin());
 }
 
-void Reference::range(double s0, double s1, double& lo, double& hi) const {
-  for (std::size_t k = std::min(find(s0), segments_.size() - 1); k < segments_.size(); ++k) {
-    const RefSegment& r = segments_[k];
-    if (r.s0 > s1) break;
-    // The reference's values at the overlap's ends (it is linear in between).
-    const double len = r.s1 - r.s0;
-    const auto at = [&](double s) {
-      const double t = len > 0.0 ? std::clamp((s - r.s0) / len, 0.0, 1.0) : 0.0;
-      return r.v0 + (r.v1 - r.v0) * t;
-    };
-    const double a = at(std::max(s0, r.s0)), b = at(std::min(s1, r.s1));
-    lo = std::min({lo, a, b});
-    hi = std::max({hi, a, b});
-  }
-}
-
 double length_within(double d0, double d1, double len, double bound) {
   if (d0 == d1) return std::fabs(d0) <= bound ? len : 0.0;
   double t0 = (-bound - d0) / (d1 - d0), t1 = (bound - d0) / (d1 - d0);
@@ -127,7 +111,7 @@ double steepest_gradient(const Reference& ref, double window_mm, double* at_s) {
     // The largest step strictly inside the window.
     double biggest = 0.0;
     while (k + 1 < segs.size() && segs[k].s1 <= w0) ++k;
-    for (std::size_t j = k; j + 1 < segs.size() && segs[j].s1 < w1; ++j)
+    for (std::size_t j = k; j + 1 < segs.size() && segs[j].s1 <= w1; ++j)
       biggest = std::max(biggest, std::fabs(segs[j + 1].v0 - segs[j].v1));
     const double change = std::fabs(value_at(w1) - value_at(w0));
     if (change > 0.0 && biggest <= 0.5 * change && w1 > w0)

@@ -37,8 +37,6 @@ class Reference {
   void from_pieces(std::span<const Piece> pieces);
 
   std::span<const RefSegment> segments() const { return segments_; }
-  /// Min and max of the reference over [s0, s1].
-  void range(double s0, double s1, double& lo, double& hi) const;
   /// Index of the first segment that ends after `s`.
   std::size_t find(double s) const;
 

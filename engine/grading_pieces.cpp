@@ -207,6 +207,8 @@ double best_cut(const Reference& ref, double s0, double s1, double left, double 
   struct Stretch {
     double a, b, ra, rb;
   };
+  worst = 0.0;
+  if (!(s1 > s0)) return s0;
   std::vector<Stretch> stretches;
   const auto segs = ref.segments();
   const double levels[] = {0.5 * (left + right), left - tolerance, left + tolerance,
@@ -214,7 +216,7 @@ double best_cut(const Reference& ref, double s0, double s1, double left, double 
   std::vector<double> cuts;
   for (std::size_t k = std::min(ref.find(s0), segs.size() - 1); k < segs.size(); ++k) {
     const RefSegment& r = segs[k];
-    if (r.s0 >= s1 && !stretches.empty()) break;
+    if (r.s0 >= s1) break;
     const double a = std::max(s0, r.s0), b = std::min(s1, r.s1);
     if (!(b > a)) continue;
     const double len = r.s1 - r.s0;
@@ -238,7 +240,6 @@ double best_cut(const Reference& ref, double s0, double s1, double left, double 
     stretches.push_back({from, b, rfrom, rb});
   }
   const std::size_t n = stretches.size();
-  worst = 0.0;
   if (n == 0) return s0;
   const auto out_of = [&](const Stretch& st, double v) {
     return (st.b - st.a) - length_within(st.ra - v, st.rb - v, st.b - st.a, tolerance);

@@ -39,6 +39,12 @@ struct ChannelSchema {
   int index_of(std::string_view name) const;
   /// Adds a channel (or updates the nominal of an existing one); returns its index.
   int add(std::string name, double nominal_value);
+  /// True when a stored (single-precision) value of channel c is not its nominal as stored:
+  /// exact, since the planner stores the nominal itself (a nominal such as 0.35 that a float
+  /// cannot hold is never "off" by its own rounding).
+  bool off_nominal(std::size_t c, float stored) const {
+    return stored != static_cast<float>(nominal[c]);
+  }
 };
 
 /// One path within a layer.

@@ -70,7 +70,7 @@ LayerLines layer_lines(const LayerToolpaths& l, const ChannelSchema& schema,
     };
     for (const Segment& s : segments(l, p)) {
       const bool off = std::any_of(slots.begin(), slots.end(), [&](std::size_t c) {
-        return std::fabs(l.channel(s.i, c) - schema.nominal[c]) > 1e-9;
+        return schema.off_nominal(c, l.channel(s.i, c));
       });
       const double w = l.width_mm[s.i];
       if (!off || (!run.empty() && w != run_width)) flush();
@@ -186,9 +186,14 @@ void child_warnings(const Job& job, const std::vector<ChildCoverage>& children, 
     }
     if (c.modulated_length_mm > 0.0) continue;
     std::string advice;
-    if (c.reach_mm) {
-      advice = ": it reaches " + mm(*c.reach_mm) + " mm into the build part, and the outermost "
-               "bead's centre line is " + mm(c.bead_centre_depth_mm) + " mm in";
+    if (c.reach_mm && *c.reach_mm >= c.bead_centre_depth_mm) {
+      advice = ": it reaches " + mm(*c.reach_mm) + " mm into the build part, past the outermost "
+               "bead's centre line (" + mm(c.bead_centre_depth_mm) + " mm in), but its fields "
+               "change no value there";
+    } else if (c.reach_mm) {
+      advice = ": it reaches " + mm(*c.reach_mm) + " mm into the build part (in the layer "
+               "plane), and the outermost bead's centre line is " + mm(c.bead_centre_depth_mm) +
+               " mm in";
       const double deeper = c.bead_centre_depth_mm - *c.reach_mm + 0.1 * c.bead_centre_depth_mm;
       for (const io::Part& p : job.parts)
         if (p.name == c.part && p.place)
@@ -315,7 +320,11 @@ void check_children(const Job& job, const std::vector<PlacedPart>& parts, const 
   for (std::size_t i = 0; i < job.parts.size(); ++i) {
     if (job.parts[i].role != PartRole::Child) continue;
     if (channels_reading(job, job.parts[i].name).empty()) continue;
-    if (!stack) stack = slice_build(job, build, nullptr);
+    if (!stack) {
+      // As a run measures: the build's layers with the clipping parts removed.
+      stack = slice_build(job, build, nullptr);
+      clip_build(job, parts, build.name, *stack, nullptr);
+    }
     ChildCoverage cov;
     cov.part = job.parts[i].name;
     cov.bead_centre_depth_mm = 0.5 * bead;

@@ -224,15 +224,14 @@ Toolpaths grade_build(const Job& job, const Toolpaths& planned,
 
 double modulated_length_mm(const Job& job, const Toolpaths& graded) {
   const ChannelSchema& schema = graded.channels;
-  std::vector<std::pair<std::size_t, double>> graded_slots;
+  std::vector<std::size_t> graded_slots;
   for (std::size_t c : graded_job_channels(job))
-    graded_slots.emplace_back(static_cast<std::size_t>(schema.index_of(job.channels[c].name)),
-                              job.channels[c].nominal);
+    graded_slots.push_back(static_cast<std::size_t>(schema.index_of(job.channels[c].name)));
   double length_mm = 0.0;
   for (const LayerToolpaths& l : graded.layers)
     for_each_segment(l, deposition_paths, [&](const Segment& s) {
-      const bool off = std::any_of(graded_slots.begin(), graded_slots.end(), [&](const auto& g) {
-        return std::fabs(l.channel(s.i, g.first) - g.second) > 1e-9;
+      const bool off = std::any_of(graded_slots.begin(), graded_slots.end(), [&](std::size_t g) {
+        return schema.off_nominal(g, l.channel(s.i, g));
       });
       if (off) length_mm += s.length_mm();
     });

@@ -76,7 +76,11 @@ std::string results_csv(const Json& manifest, const std::filesystem::path& outpu
   for (const Json& v : variants) {
     for (const auto& [path, value] : v.at("parameters").items())
       if (seen_params.insert(path).second) params.push_back(path);
-    reports.push_back(read_report(output_dir / v.at("id").get<std::string>() / "report.json"));
+    // A failed variant's folder may hold an earlier run's report: not this variant's figures.
+    const std::string status = v.at("status").get<std::string>();
+    reports.push_back(status == "ok" || status == "skipped"
+                          ? read_report(output_dir / v.at("id").get<std::string>() / "report.json")
+                          : Json());
     const Json& ch = at_path(reports.back(), {"channels"});
     if (ch.is_object())
       for (const auto& [name, c] : ch.items())

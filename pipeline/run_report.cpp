@@ -33,8 +33,8 @@ struct ChannelTally {
   std::map<std::string, double> length_by_value;
 };
 
-void tally_layer(const LayerToolpaths& l, std::size_t channel, double nominal, int decimals,
-                 ChannelTally& t) {
+void tally_layer(const LayerToolpaths& l, const ChannelSchema& schema, std::size_t channel,
+                 int decimals, ChannelTally& t) {
   for_each_segment(l, deposition_paths, [&](const Segment& s) {
     const double v = l.channel(s.i, channel);
     const double len = s.length_mm();
@@ -42,7 +42,7 @@ void tally_layer(const LayerToolpaths& l, std::size_t channel, double nominal, i
     t.max = std::max(t.max, v);
     ++t.segments;
     t.length += len;
-    if (std::fabs(v - nominal) > 1e-9) {
+    if (schema.off_nominal(channel, l.channel(s.i, channel))) {
       ++t.modulated_segments;
       t.modulated_length += len;
     }
@@ -152,7 +152,7 @@ ordered_json per_layer_json(const RunReportInput& in, const std::vector<int>& de
     ordered_json ch = ordered_json::object();
     for (std::size_t c = 0; c < schema.size(); ++c) {
       ChannelTally t;
-      tally_layer(l, c, schema.nominal[c], decimals[c], t);
+      tally_layer(l, schema, c, decimals[c], t);
       ch[schema.names[c]] = tally_json(t);
       add_to_totals(t, totals[c]);
     }

@@ -27,7 +27,7 @@ nlohmann::json json_line(const std::string& output) {
 
 }  // namespace
 
-TEST_CASE("--json summaries and errors are one JSON object on stdout", "[tools][cli]") {
+TEST_CASE("json: run, validate, info and fields slice print one JSON object on stdout", "[tools][cli]") {
   const fs::path out = vgrade::test::scratch_dir("cli-json");
   const fs::path job = vgrade::test::source_path("examples/graded-power/job.json");
 
