@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <numeric>
 
+#include <nlohmann/json.hpp>
+
 #include "core/error.hpp"
 
 namespace vgrade::io {
@@ -203,6 +205,38 @@ std::vector<std::string> describe_problems(const MeshInfo& info) {
   if (info.degenerate_faces > 0)
     out.push_back(std::to_string(info.degenerate_faces) + " degenerate (zero-area) faces");
   return out;
+}
+
+std::vector<std::string> mesh_warnings(const MeshReadReport& report, const MeshInfo& info) {
+  std::vector<std::string> warnings = report.warnings;
+  for (std::string& problem : describe_problems(info)) warnings.push_back(std::move(problem));
+  return warnings;
+}
+
+std::string mesh_info_json(const std::string& file, const MeshReadReport& report,
+                           const MeshInfo& info) {
+  auto vec_json = [](const Vec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
+  nlohmann::json j;
+  j["file"] = file;
+  j["format"] = report.format;
+  j["triangles"] = info.triangles;
+  j["vertices"] = info.vertices;
+  j["edges"] = info.edges;
+  j["merged_vertices"] = report.merged_vertices;
+  j["bbox_min"] = vec_json(info.bbox.min);
+  j["bbox_max"] = vec_json(info.bbox.max);
+  j["size_mm"] = vec_json(info.bbox.size());
+  j["volume_mm3"] = info.volume_mm3;
+  j["area_mm2"] = info.area_mm2;
+  j["components"] = info.components;
+  j["boundary_edges"] = info.boundary_edges;
+  j["non_manifold_edges"] = info.non_manifold_edges;
+  j["degenerate_faces"] = info.degenerate_faces;
+  j["inconsistent_edges"] = info.inconsistent_edges;
+  j["watertight"] = info.watertight;
+  j["inverted"] = info.inverted;
+  j["warnings"] = mesh_warnings(report, info);
+  return j.dump(2);
 }
 
 }  // namespace vgrade::io

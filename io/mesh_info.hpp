@@ -9,6 +9,7 @@
 
 #include "core/geometry.hpp"
 #include "core/mesh.hpp"
+#include "io/mesh_reader.hpp"
 
 namespace vgrade::io {
 
@@ -44,5 +45,13 @@ MeshInfo analyze_mesh(const TriangleMesh& mesh);
 /// User-facing sentences, one per problem found (open, non-manifold, inconsistent, inverted,
 /// degenerate), each with its count; empty for a clean mesh.
 std::vector<std::string> describe_problems(const MeshInfo& info);
+
+/// The reader's warnings, then describe_problems: what `vgrade info` warns about.
+std::vector<std::string> mesh_warnings(const MeshReadReport& report, const MeshInfo& info);
+
+/// `vgrade info --json`'s object (2-space indent, no trailing newline): file, format, counts,
+/// bounds, volume, area, topology and `warnings`.
+std::string mesh_info_json(const std::string& file, const MeshReadReport& report,
+                           const MeshInfo& info);
 
 }  // namespace vgrade::io

@@ -7,3 +7,4 @@ target_link_libraries(vgrade_pipeline PUBLIC vgrade::io vgrade::render vgrade::e
                       vgrade::fields vgrade::core
                       PRIVATE nlohmann_json::nlohmann_json OpenVDB::openvdb)
 vgrade_target_options(vgrade_pipeline)
+target_compile_definitions(vgrade_pipeline PRIVATE VGRADE_VERSION="${PROJECT_VERSION}")

@@ -254,6 +254,8 @@ Shard parse_shard(std::string_view text, const std::string& source) {
   return shard;
 }
 
+std::string build_hash_salt() { return std::string("vgrade ") + VGRADE_VERSION; }
+
 std::string manifest_name(const Shard& shard) {
   if (shard.count <= 1) return "manifest.json";
   return "manifest.shard-" + std::to_string(shard.index) + "-of-" + std::to_string(shard.count) +

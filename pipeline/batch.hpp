@@ -99,6 +99,10 @@ BatchResult run_batch(const io::Sweep& sweep, const BatchOptions& options);
 std::string variant_input_hash(const std::string& job_text, const io::Job& job,
                                const std::string& salt = "");
 
+/// "vgrade <version>": the hash salt of this build (`vgrade batch` and the Python module's
+/// batch), so a different build reruns every variant.
+std::string build_hash_salt();
+
 /// "manifest.json" for a single shard, else "manifest.shard-I-of-N.json".
 std::string manifest_name(const Shard& shard);
 /// "results.csv", or "results.shard-I-of-N.csv" for a shard of more than one.

@@ -24,33 +24,101 @@ namespace vgrade::pipeline {
 using namespace vgrade::io;
 
 namespace {
+/// Points per task of a parallel sampling (each task builds one Sampler).
+constexpr std::size_t kSampleChunk = 16384;
+}  // namespace
 
-struct BuiltFields {
-  std::vector<PlacedPart> parts;
-  std::size_t build_index = 0;
-  std::shared_ptr<const fields::FieldSet> set;
-  /// Distance grids of parts no channel refers to (the set holds the others).
-  std::map<std::string, fields::SdfGrid> extra;
-};
-
-/// Every part gets a distance grid: referenced ones from the field set, the rest built here.
-BuiltFields build_all_fields(const Job& job, std::vector<PlacedPart> parts,
-                             const ProgressFn& progress) {
-  BuiltFields b;
-  b.parts = std::move(parts);
-  b.build_index = static_cast<std::size_t>(job.find_part(job.build_part().name));
+JobFields::JobFields(const Job& job, std::vector<PlacedPart> parts, const ProgressFn& progress)
+    : parts_(std::move(parts)) {
+  build_index_ = static_cast<std::size_t>(job.find_part(job.build_part().name));
   // The fields stage of a run, on distance grids only (a slice plane is not a layer plane, so
   // there are no exact sections to evaluate).
-  b.set = build_fields(job, b.parts, b.parts[b.build_index].name, LayerStack{}, {}, nullptr,
-                       progress);
-  const std::vector<std::string> have = b.set->sdf_names();
-  for (const PlacedPart& p : b.parts)
+  set_ = build_fields(job, parts_, parts_[build_index_].name, LayerStack{}, {}, nullptr, progress);
+  const std::vector<std::string> have = set_->sdf_names();
+  for (const PlacedPart& p : parts_)
     if (std::find(have.begin(), have.end(), p.name) == have.end())
-      b.extra.emplace(p.name, fields::build_sdf(p.mesh, job.sdf, p.name, nullptr, progress));
-  return b;
+      extra_.emplace(p.name, fields::build_sdf(p.mesh, job.sdf, p.name, nullptr, progress));
+  const BBox3 box = parts_[build_index_].mesh.bbox();
+  LayerPlanOptions lp;
+  lp.layer_height_mm = job.process.layer_height_mm;
+  lp.first_layer_height_mm = job.process.first_layer_height_mm;
+  for (const Layer& l : plan_layers(box.min.z, box.max.z, lp)) layer_tops_.push_back(l.z_top);
 }
 
-}  // namespace
+JobFields::JobFields(const Job& job, const ProgressFn& progress)
+    : JobFields(job, load_and_place_parts(job, nullptr), progress) {}
+
+std::vector<std::string> JobFields::channel_names() const {
+  std::vector<std::string> names;
+  for (std::size_t c = 0; c < set_->channel_count(); ++c) names.push_back(set_->channel(c).name);
+  return names;
+}
+
+std::optional<std::size_t> JobFields::find_channel(const std::string& name) const {
+  return set_->find_channel(name);
+}
+
+std::optional<std::size_t> JobFields::find_part(const std::string& name) const {
+  for (std::size_t k = 0; k < parts_.size(); ++k)
+    if (parts_[k].name == name) return k;
+  return std::nullopt;
+}
+
+const fields::SdfGrid& JobFields::part_grid(const std::string& name) const {
+  const auto it = extra_.find(name);
+  return it != extra_.end() ? it->second : set_->sdf(name);
+}
+
+int JobFields::layer_at(double z_mm) const {
+  // Layer indices are their positions in the plan; tops increase.
+  const auto it = std::upper_bound(layer_tops_.begin(), layer_tops_.end(), z_mm);
+  if (it != layer_tops_.end()) return static_cast<int>(it - layer_tops_.begin());
+  return layer_tops_.empty() ? 0 : static_cast<int>(layer_tops_.size()) - 1;
+}
+
+void JobFields::sample(std::size_t channel, std::span<const Vec3> pts, std::span<double> out,
+                       std::optional<int> layer, ExecutionPolicy policy) const {
+  if (out.size() != pts.size()) throw InternalError("JobFields::sample: output size differs");
+  for_each_range(
+      pts.size(),
+      [&](std::size_t begin, std::size_t end) {
+        fields::Sampler sampler(*set_);
+        // Runs of points on the same layer are sampled together.
+        while (begin < end) {
+          const int l = layer ? *layer : layer_at(pts[begin].z);
+          std::size_t stop = begin + 1;
+          if (!layer)
+            while (stop < end && layer_at(pts[stop].z) == l) ++stop;
+          else
+            stop = end;
+          set_->sample(channel, pts.subspan(begin, stop - begin), l,
+                       out.subspan(begin, stop - begin), sampler);
+          begin = stop;
+        }
+      },
+      policy, kSampleChunk);
+}
+
+void JobFields::sample_sdf(std::size_t part, std::span<const Vec3> pts, std::span<double> out,
+                           ExecutionPolicy policy) const {
+  if (out.size() != pts.size() || part >= parts_.size())
+    throw InternalError("JobFields::sample_sdf: bad part or output size");
+  const std::string& name = parts_[part].name;
+  const auto it = extra_.find(name);
+  for_each_range(
+      pts.size(),
+      [&](std::size_t begin, std::size_t end) {
+        const auto p = pts.subspan(begin, end - begin);
+        const auto o = out.subspan(begin, end - begin);
+        if (it != extra_.end()) {
+          it->second.accessor().distance(p, o);  // as the field set reads its own grids
+        } else {
+          fields::Sampler sampler(*set_);
+          set_->sample_sdf(name, p, o, sampler);
+        }
+      },
+      policy, kSampleChunk);
+}
 
 SlicePlane parse_slice_plane(const std::string& text) {
   SlicePlane plane;
@@ -111,70 +179,71 @@ FieldSlice framed_slice(const BBox3& box, const FieldSliceOptions& options, doub
 
 }  // namespace
 
-FieldSlice slice_fields(const Job& job, const FieldSliceOptions& options) {
-  // 0 means the finest voxel size; anything else must be a positive finite length.
+namespace {
+
+/// The pixel size `options` asks for (0 = the job's finest voxel).
+double slice_pixel_mm(const Job& job, const FieldSliceOptions& options) {
   const double pixel =
       options.resolution_mm == 0.0 ? job.sdf.finest_voxel_mm() : options.resolution_mm;
   if (!(pixel > 0) || !std::isfinite(pixel))
     throw InputError(Param::SliceResolution, "",
                      "must be a positive number of millimetres, got " + format_g(pixel));
-  // The picture's frame (and its pixel limit) from the placed parts, before any grid is built.
-  std::vector<PlacedPart> parts = load_and_place_parts(job, nullptr);
-  const auto build = static_cast<std::size_t>(job.find_part(job.build_part().name));
-  const BBox3 box = parts[build].mesh.bbox();
-  FieldSlice s = framed_slice(box, options, pixel);
-  BuiltFields built = build_all_fields(job, std::move(parts), options.progress);
+  return pixel;
+}
+
+/// Samples every channel and every part's distance at the pixel centres of the framed `s`.
+void sample_slice(const JobFields& fields, const FieldSliceOptions& options, FieldSlice& s) {
   const std::size_t pixels = static_cast<std::size_t>(s.width) * s.height;
-
-  // Layer index of each row (formulas may use `layer`), from the build part's layer plan.
-  LayerPlanOptions lp;
-  lp.layer_height_mm = job.process.layer_height_mm;
-  lp.first_layer_height_mm = job.process.first_layer_height_mm;
-  const std::vector<Layer> layers = plan_layers(box.min.z, box.max.z, lp);
-  auto layer_at = [&](double z) {
-    for (const Layer& l : layers)
-      if (z < l.z_top) return l.index;
-    return layers.empty() ? 0 : layers.back().index;
-  };
-
-  const std::size_t channels = built.set->channel_count();
-  for (std::size_t c = 0; c < channels; ++c) {
-    s.names.push_back(built.set->channel(c).name);
+  const std::vector<std::string> channel_names = fields.channel_names();
+  for (const std::string& name : channel_names) {
+    s.names.push_back(name);
     s.is_distance.push_back(false);
   }
-  std::vector<std::string> sdf_parts;
-  for (const PlacedPart& p : built.parts) sdf_parts.push_back(p.name);
-  for (const std::string& name : sdf_parts) {
-    s.names.push_back("sdf." + name);
+  for (const PlacedPart& p : fields.parts()) {
+    s.names.push_back("sdf." + p.name);
     s.is_distance.push_back(true);
   }
   s.values.assign(s.names.size(), std::vector<float>(pixels));
-  s.layer = layer_at(s.origin.z);
+  s.layer = fields.layer_at(s.origin.z);
 
+  // Row by row (each row is at one height, so on one layer), for the progress hook.
   std::vector<Vec3> row(static_cast<std::size_t>(s.width));
   std::vector<double> out(row.size());
-  fields::Sampler sampler(*built.set);
+  const double pixel = s.pixel_mm;
   for (int j = 0; j < s.height; ++j) {
     for (int i = 0; i < s.width; ++i)
       row[static_cast<std::size_t>(i)] =
           s.origin + s.u_axis * ((i + 0.5) * pixel) - s.v_axis * ((j + 0.5) * pixel);
-    const int layer = layer_at(row[0].z);
     const std::size_t base = static_cast<std::size_t>(j) * s.width;
-    for (std::size_t c = 0; c < channels; ++c) {
-      built.set->sample(c, row, layer, out, sampler);
-      std::copy(out.begin(), out.end(), s.values[c].begin() + base);
-    }
-    for (std::size_t k = 0; k < sdf_parts.size(); ++k) {
-      const auto it = built.extra.find(sdf_parts[k]);
-      if (it != built.extra.end())
-        it->second.accessor().distance(row, out);  // as the field set reads its own grids
+    for (std::size_t c = 0; c < s.names.size(); ++c) {
+      if (c < channel_names.size())
+        fields.sample(c, row, out, std::nullopt, ExecutionPolicy::Seq);
       else
-        built.set->sample_sdf(sdf_parts[k], row, out, sampler);
-      std::copy(out.begin(), out.end(), s.values[channels + k].begin() + base);
+        fields.sample_sdf(c - channel_names.size(), row, out, ExecutionPolicy::Seq);
+      std::copy(out.begin(), out.end(), s.values[c].begin() + base);
     }
     if (!report_progress(options.progress, "sampling plane", (j + 1.0) / s.height))
       throw Cancelled("fields slice");
   }
+}
+
+}  // namespace
+
+FieldSlice slice_fields(const Job& job, const FieldSliceOptions& options) {
+  const double pixel = slice_pixel_mm(job, options);
+  // The picture's frame (and its pixel limit) from the placed parts, before any grid is built.
+  std::vector<PlacedPart> parts = load_and_place_parts(job, nullptr);
+  const auto build = static_cast<std::size_t>(job.find_part(job.build_part().name));
+  FieldSlice s = framed_slice(parts[build].mesh.bbox(), options, pixel);
+  const JobFields fields(job, std::move(parts), options.progress);
+  sample_slice(fields, options, s);
+  return s;
+}
+
+FieldSlice slice_fields(const Job& job, const JobFields& fields,
+                        const FieldSliceOptions& options) {
+  FieldSlice s = framed_slice(fields.build_part().mesh.bbox(), options, slice_pixel_mm(job, options));
+  sample_slice(fields, options, s);
   return s;
 }
 
@@ -202,13 +271,13 @@ void write_field_slice_png(const FieldSlice& slice, const std::filesystem::path&
 
 void write_job_grids_vdb(const Job& job, const std::filesystem::path& path,
                          const ProgressFn& progress) {
-  BuiltFields built = build_all_fields(job, load_and_place_parts(job, nullptr), progress);
+  const JobFields built(job, progress);
   openvdb::GridPtrVec grids;
-  for (const PlacedPart& p : built.parts) {
-    const auto it = built.extra.find(p.name);
-    openvdb::FloatGrid::ConstPtr grid = it != built.extra.end()
-                                            ? fields::openvdb_grid(it->second)
-                                            : fields::openvdb_grid(*built.set, p.name);
+  const std::vector<std::string> in_set = built.field_set().sdf_names();
+  for (const PlacedPart& p : built.parts()) {
+    const bool own = std::find(in_set.begin(), in_set.end(), p.name) != in_set.end();
+    openvdb::FloatGrid::ConstPtr grid = own ? fields::openvdb_grid(built.field_set(), p.name)
+                                            : fields::openvdb_grid(built.part_grid(p.name));
     openvdb::FloatGrid::Ptr copy = grid->deepCopy();
     copy->setName("sdf." + p.name);
     copy->setGridClass(openvdb::GRID_LEVEL_SET);

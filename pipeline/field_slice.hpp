@@ -5,14 +5,23 @@
 /// channel each, `sdf.<part>` for distances), a PNG preview with colour maps and legends, and
 /// the distance grids as a .vdb that OpenVDB's own tools read.
 
+#include <cstddef>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "core/geometry.hpp"
+#include "core/parallel.hpp"
 #include "core/progress.hpp"
+#include "engine/layer_stack.hpp"
+#include "fields/field_set.hpp"
+#include "fields/sdf_grid.hpp"
 #include "io/job_file.hpp"
+#include "pipeline/stages.hpp"
 
 namespace vgrade::pipeline {
 
@@ -48,8 +57,60 @@ struct FieldSlice {
   std::vector<bool> is_distance;            ///< per name
 };
 
-/// Builds the job's fields and samples them on the plane. Writes nothing.
+/// A job's fields as `fields slice` (and the Python module's FieldSet) samples them at any
+/// points: the fields stage of a run on distance grids only (points off the layer planes have
+/// no exact sections), a distance grid for every part (those no channel reads are built here),
+/// and the layer of a point from the build part's layer plan (for `layer` in formulas).
+/// Immutable after construction; sampling is thread-safe.
+class JobFields {
+ public:
+  /// Builds every field of `job` over its placed `parts` (load_and_place_parts).
+  JobFields(const io::Job& job, std::vector<PlacedPart> parts, const ProgressFn& progress = {});
+  /// Loads and places the job's parts, then builds every field.
+  explicit JobFields(const io::Job& job, const ProgressFn& progress = {});
+
+  const std::vector<PlacedPart>& parts() const { return parts_; }
+  const PlacedPart& build_part() const { return parts_[build_index_]; }
+  /// Channel names in job order (what sample() takes by index).
+  std::vector<std::string> channel_names() const;
+  /// Index of channel `name`, or nullopt.
+  std::optional<std::size_t> find_channel(const std::string& name) const;
+  /// Index of part `name` in parts(), or nullopt.
+  std::optional<std::size_t> find_part(const std::string& name) const;
+  const fields::FieldSet& field_set() const { return *set_; }
+  /// The distance grid of part `name` (the field set's, or the one built for it here).
+  const fields::SdfGrid& part_grid(const std::string& name) const;
+
+  /// The build layer a job-frame height falls in: the first whose top is above `z_mm`, the
+  /// last one above the part.
+  int layer_at(double z_mm) const;
+
+  /// out[i] = channel `channel` at pts[i] (job frame, mm) on layer `layer`, or on
+  /// layer_at(pts[i].z) when `layer` is unset. With Par, over chunks of the points in
+  /// parallel (one Sampler each); the values do not depend on the policy.
+  void sample(std::size_t channel, std::span<const Vec3> pts, std::span<double> out,
+              std::optional<int> layer = std::nullopt,
+              ExecutionPolicy policy = ExecutionPolicy::Par) const;
+  /// out[i] = signed distance (mm, negative inside) to part parts()[part] at pts[i]: the
+  /// exact-distance reading of its grid, as the field set reads its own grids.
+  void sample_sdf(std::size_t part, std::span<const Vec3> pts, std::span<double> out,
+                  ExecutionPolicy policy = ExecutionPolicy::Par) const;
+
+ private:
+  std::vector<PlacedPart> parts_;
+  std::size_t build_index_ = 0;
+  std::shared_ptr<const fields::FieldSet> set_;
+  std::map<std::string, fields::SdfGrid> extra_;  ///< grids of parts no channel reads
+  std::vector<double> layer_tops_;                ///< z_top per layer, job frame
+};
+
+/// Builds the job's fields and samples them on the plane. Writes nothing. The picture's size
+/// is checked against max_pixels before any grid is built.
 FieldSlice slice_fields(const io::Job& job, const FieldSliceOptions& options);
+
+/// Samples already built fields on the plane (the same values as the overload above).
+FieldSlice slice_fields(const io::Job& job, const JobFields& fields,
+                        const FieldSliceOptions& options);
 
 /// Writes the slice as a float EXR with the plane's origin, axes and pixel size in the header
 /// (attributes `vgrade.origin`, `vgrade.u_axis`, `vgrade.v_axis`, `vgrade.pixel_mm`,

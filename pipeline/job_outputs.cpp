@@ -114,6 +114,12 @@ std::vector<std::pair<std::filesystem::path, std::string>> render_all(
   return files;
 }
 
+/// The G-code file's name inside the output folder.
+std::string gcode_file_name(const io::Job& job) {
+  const std::string base = job.name.empty() ? "job" : job.name;
+  return job.output.gcode_file.empty() ? base + ".gcode" : job.output.gcode_file;
+}
+
 /// The placed parts as binary STL files in `dir` (machine frame).
 void export_meshes(const std::vector<PlacedPart>& parts, const std::filesystem::path& dir,
                    RunSummary& summary) {
@@ -129,6 +135,22 @@ void export_meshes(const std::vector<PlacedPart>& parts, const std::filesystem::
 
 }  // namespace
 
+std::string job_gcode_text(const io::Job& job, const JobResult& result) {
+  io::check_gcode_values(result.graded, job.output.gcode, job.channel_ranges,
+                         job.source.string());
+  return io::gcode_to_string(result.graded, job.output.gcode);
+}
+
+std::string job_report_json(const io::Job& job, const JobResult& result) {
+  RunReportInput ri{job,         result.stack, result.planned,          result.graded,
+                    result.plan, result.grade, result.summary.warnings, result.graded_channels};
+  if (result.fields) ri.fields = &result.fields->report();
+  if (!result.clipping.parts.empty()) ri.clipping = &result.clipping;
+  ri.children = &result.children;
+  ri.placements = placement_reports(job, result.parts);
+  return run_report_json(ri);
+}
+
 void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& options) {
   RunSummary& summary = result.summary;
   const Toolpaths& graded = result.graded;
@@ -139,18 +161,9 @@ void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& 
   // Every graded value inside its channel's range and writable, before anything is rendered.
   io::check_gcode_values(graded, job.output.gcode, job.channel_ranges, job.source.string());
   std::vector<Render> renders;
-  const std::string base = job.name.empty() ? "job" : job.name;
-  const std::string gcode_name =
-      job.output.gcode_file.empty() ? base + ".gcode" : job.output.gcode_file;
-  renders.push_back({gcode_name, 1, [&] { return io::gcode_to_string(graded, job.output.gcode); }});
-
-  RunReportInput ri{job,         result.stack, result.planned,   graded,
-                    result.plan, result.grade, summary.warnings, result.graded_channels};
-  if (result.fields) ri.fields = &result.fields->report();
-  if (!result.clipping.parts.empty()) ri.clipping = &result.clipping;
-  ri.children = &result.children;
-  ri.placements = placement_reports(job, result.parts);
-  renders.push_back({"report.json", 0, [&, ri] { return run_report_json(ri); }});
+  renders.push_back(
+      {gcode_file_name(job), 1, [&] { return io::gcode_to_string(graded, job.output.gcode); }});
+  renders.push_back({"report.json", 0, [&] { return job_report_json(job, result); }});
   if (options.previews) add_preview_renders(job, result, options, renders);
   const auto files = render_all(renders);
 

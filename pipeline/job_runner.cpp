@@ -326,6 +326,10 @@ void check_strict(const Job& job, const std::vector<std::string>& warnings) {
 }
 
 RunSummary run_job(const Job& job, const RunOptions& options) {
+  return run_job_result(job, options).summary;
+}
+
+JobResult run_job_result(const Job& job, const RunOptions& options) {
   // An output folder that cannot be one fails now, not after the whole job was computed.
   if (options.write_outputs) {
     std::error_code ec;
@@ -351,7 +355,7 @@ RunSummary run_job(const Job& job, const RunOptions& options) {
   }
   if (options.strict) check_strict(job, result.summary.warnings);
   if (options.write_outputs) write_job_outputs(job, result, options);
-  return result.summary;
+  return result;
 }
 
 }  // namespace vgrade::pipeline

@@ -95,6 +95,13 @@ JobResult compute_job(const io::Job& job, const ProgressFn& progress = {}, JobCa
 /// Writes G-code, report.json, previews (and placed meshes) of a computed job.
 void write_job_outputs(const io::Job& job, JobResult& result, const RunOptions& options);
 
+/// The G-code a computed job writes, in memory (the bytes write_job_outputs writes). Throws
+/// InputError when a graded value is outside its channel's range or not writable.
+std::string job_gcode_text(const io::Job& job, const JobResult& result);
+
+/// The report.json a computed job writes, in memory (the bytes write_job_outputs writes).
+std::string job_report_json(const io::Job& job, const JobResult& result);
+
 /// Everything a run checks before its heavy work, without slicing, building grids or writing:
 /// meshes load and place, the layer count fits its limit, every channel's fields compile and
 /// their grids fit the voxel budget. Throws InputError naming the job file and key.
@@ -102,5 +109,8 @@ void check_job(const io::Job& job, std::vector<std::string>* warnings);
 
 /// Runs `job` and writes its outputs into options.output_dir.
 RunSummary run_job(const io::Job& job, const RunOptions& options);
+
+/// run_job, keeping what the job computed (`summary` lists the files written).
+JobResult run_job_result(const io::Job& job, const RunOptions& options);
 
 }  // namespace vgrade::pipeline

@@ -94,7 +94,7 @@ void run(const BatchArgs& args, Context& ctx) {
   options.grid_cache_dir = args.grid_cache;
   options.parallel = !args.serial;
   options.strict = args.strict;
-  options.hash_salt = std::string("vgrade ") + VGRADE_VERSION;
+  options.hash_salt = pipeline::build_hash_salt();
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   if (args.progress || tty) {
     options.progress = [tty](const pipeline::BatchProgress& p) {

@@ -2,7 +2,6 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <string>
 
 #include "core/format.hpp"
@@ -19,8 +18,6 @@ struct InfoOptions {
   bool json = false;
 };
 
-nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
-
 std::string vec_text(const Vec3& v, int decimals) {
   return format_fixed(v.x, decimals) + " x " + format_fixed(v.y, decimals) + " x " +
          format_fixed(v.z, decimals);
@@ -36,31 +33,10 @@ void run_info(const InfoOptions& options) {
   const TriangleMesh mesh = io::read_mesh(options.mesh_path, &report);
   const io::MeshInfo info = io::analyze_mesh(mesh);
 
-  std::vector<std::string> warnings = report.warnings;
-  for (std::string& problem : io::describe_problems(info)) warnings.push_back(std::move(problem));
+  const std::vector<std::string> warnings = io::mesh_warnings(report, info);
 
   if (options.json) {
-    nlohmann::json j;
-    j["file"] = options.mesh_path;
-    j["format"] = report.format;
-    j["triangles"] = info.triangles;
-    j["vertices"] = info.vertices;
-    j["edges"] = info.edges;
-    j["merged_vertices"] = report.merged_vertices;
-    j["bbox_min"] = vec_json(info.bbox.min);
-    j["bbox_max"] = vec_json(info.bbox.max);
-    j["size_mm"] = vec_json(info.bbox.size());
-    j["volume_mm3"] = info.volume_mm3;
-    j["area_mm2"] = info.area_mm2;
-    j["components"] = info.components;
-    j["boundary_edges"] = info.boundary_edges;
-    j["non_manifold_edges"] = info.non_manifold_edges;
-    j["degenerate_faces"] = info.degenerate_faces;
-    j["inconsistent_edges"] = info.inconsistent_edges;
-    j["watertight"] = info.watertight;
-    j["inverted"] = info.inverted;
-    j["warnings"] = warnings;
-    std::cout << j.dump(2) << "\n";
+    std::cout << io::mesh_info_json(options.mesh_path, report, info) << "\n";
   } else {
     std::cout << "file:               " << options.mesh_path << "\n"
               << "format:             " << report.format << "\n"
