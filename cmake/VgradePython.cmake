@@ -1,0 +1,33 @@
+# The Python module (python/): Debian's interpreter, numpy and pybind11 (scripts/setup.sh).
+# On by default when they are found and the build is not sanitized: an extension module built
+# with ASan cannot be loaded by an interpreter that is not (it needs libasan preloaded and
+# reports the interpreter's own leaks), so the dev preset builds without it.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the vgrade module")
+endif()
+set(_vgrade_python_default OFF)
+if(NOT VGRADE_SANITIZE)
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy QUIET)
+  if(Python3_FOUND)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 CONFIG QUIET)
+    if(pybind11_FOUND)
+      set(_vgrade_python_default ON)
+    endif()
+  endif()
+endif()
+option(VGRADE_BUILD_PYTHON "Build the Python module (python/, needs pybind11 and numpy)"
+       ${_vgrade_python_default})
+if(VGRADE_BUILD_PYTHON)
+  if(VGRADE_SANITIZE)
+    message(FATAL_ERROR "VGRADE_BUILD_PYTHON needs a build without VGRADE_SANITIZE")
+  endif()
+  if(NOT pybind11_FOUND)
+    find_package(Python3 COMPONENTS Interpreter Development.Module NumPy REQUIRED)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 CONFIG REQUIRED)
+  endif()
+  message(STATUS "vgrade: Python module for ${Python3_EXECUTABLE} (${Python3_VERSION})")
+else()
+  message(STATUS "vgrade: no Python module (VGRADE_BUILD_PYTHON off)")
+endif()
