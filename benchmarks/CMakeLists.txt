@@ -14,3 +14,8 @@ foreach(name gcode_stats gcode_layers_png gcode_compare)
   target_link_libraries(${name} PRIVATE vgrade::io vgrade::render vgrade::engine vgrade::core)
   vgrade_target_options(${name})
 endforeach()
+
+# The C++ side of bench_python_sampling.py: FieldSet sampling without Python.
+add_executable(sample_points sample_points.cpp)
+target_link_libraries(sample_points PRIVATE vgrade::pipeline)
+vgrade_target_options(sample_points)
