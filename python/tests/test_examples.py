@@ -51,3 +51,17 @@ def test_sweep_setpoint_lead(tmp_path, cli):
 def test_exr_vs_sample(tmp_path, vgrade_binary):
     text = run_example("exr_vs_sample.py", vgrade_binary, tmp_path, cwd=tmp_path)
     assert "every pixel equals FieldSet.sample" in text
+
+
+def test_readme_python_section_runs(tmp_path):
+    """The README's Python example runs as shown (from the repository root)."""
+    text = (EXAMPLES.parent / "README.md").read_text()
+    start = text.index("## Python")
+    code = text[text.index("```python\n", start) + 10:]
+    code = code[:code.index("```")]
+    script = tmp_path / "readme.py"
+    script.write_text(code.replace('"graded_power_field.png"', repr(str(tmp_path / "r.png"))))
+    p = subprocess.run([sys.executable, str(script)], cwd=EXAMPLES.parent, capture_output=True,
+                       text=True)
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "r.png").read_bytes().startswith(PNG)
