@@ -10,7 +10,10 @@ find_package(OpenEXR 3 REQUIRED CONFIG)
 # Debian's FindOpenVDB module lives in the package's cmake folder.
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/x86_64-linux-gnu/cmake/OpenVDB"
      "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+# FindOpenVDB sets BUILD_SHARED_LIBS ON as a normal variable (for Boost); keep the user's choice.
+set(_vgrade_build_shared_libs ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
+set(BUILD_SHARED_LIBS ${_vgrade_build_shared_libs})
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(POLYCLIPPING REQUIRED IMPORTED_TARGET polyclipping)

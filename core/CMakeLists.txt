@@ -1,5 +1,7 @@
 add_library(vgrade_core parallel.cpp atomic_file.cpp mesh.cpp)
 add_library(vgrade::core ALIAS vgrade_core)
-target_include_directories(vgrade_core PUBLIC ${PROJECT_SOURCE_DIR})
+# Sources include "core/mesh.hpp"; installed headers keep that layout under include/vgrade/.
+target_include_directories(vgrade_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/vgrade>)
 target_link_libraries(vgrade_core PUBLIC TBB::tbb Threads::Threads)
 vgrade_target_options(vgrade_core)

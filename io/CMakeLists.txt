@@ -2,6 +2,8 @@
 file(GLOB VGRADE_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(vgrade_io ${VGRADE_IO_SOURCES})
 add_library(vgrade::io ALIAS vgrade_io)
+# nlohmann_json is public: io/json_checks.hpp and io/json_limits.hpp include it.
 target_link_libraries(vgrade_io PUBLIC vgrade::engine vgrade::fields vgrade::core
-                      PRIVATE OpenMeshCore nlohmann_json::nlohmann_json OpenEXR::OpenEXR)
+                      nlohmann_json::nlohmann_json
+                      PRIVATE OpenMeshCore OpenEXR::OpenEXR)
 vgrade_target_options(vgrade_io)

@@ -49,3 +49,25 @@ foreach(area core engine fields io render pipeline tools)
                          PROPERTIES TIMEOUT 600)
   endif()
 endforeach()
+
+# Install and package (label install): an installed tree builds and runs a find_package
+# consumer; the .deb declares its dependencies, unpacks into an empty folder and runs.
+set(install_test_launcher "")
+if(CMAKE_CXX_COMPILER_LAUNCHER)
+  set(install_test_launcher "${CMAKE_CXX_COMPILER_LAUNCHER}")
+endif()
+set(install_test_python OFF)
+if(TARGET vgrade_python)
+  set(install_test_python ON)
+endif()
+add_test(NAME "install: find_package consumer"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_COMMAND}
+                 ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_consumer
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CXX_COMPILER} ${CMAKE_BUILD_TYPE}
+                 ${install_test_launcher})
+add_test(NAME "install: deb package"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_deb.sh ${CMAKE_CPACK_COMMAND}
+                 ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_deb ${PROJECT_VERSION}
+                 ${install_test_python} /usr/bin/python3)
+set_tests_properties("install: find_package consumer" "install: deb package" PROPERTIES
+                     LABELS install TIMEOUT 600)

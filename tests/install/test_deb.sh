@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Builds the .deb with CPack, checks its control fields (every shared library its binaries need
+# from outside the package comes from a package named in Depends), unpacks it into an empty
+# folder (`dpkg-deb -x`, no root) and runs `vgrade --version` and, when the Python module is
+# built, `import vgrade` from there. CTest runs it (label install).
+#
+#   test_deb.sh CPACK BUILD_DIR WORK_DIR VERSION PYTHON_MODULE(ON|OFF) [PYTHON]
+set -euo pipefail
+cpack=$1 build=$2 work=$3 version=$4 python_module=$5 python=${6:-/usr/bin/python3}
+fail() { echo "test_deb: FAIL: $*" >&2; exit 1; }
+
+rm -rf "$work"
+mkdir -p "$work"
+"$cpack" -G DEB --config "$build/CPackConfig.cmake" -B "$work/package" > "$work/cpack.log" 2>&1 ||
+  { cat "$work/cpack.log"; fail "cpack"; }
+debs=("$work"/package/vgrade_*.deb)
+[[ ${#debs[@]} == 1 && -f "${debs[0]}" ]] || fail "expected one vgrade_*.deb in $work/package"
+deb=${debs[0]}
+echo "test_deb: $(basename "$deb"), $(stat -c %s "$deb") bytes"
+dpkg-deb -I "$deb"
+
+[[ "$(dpkg-deb -f "$deb" Package)" == vgrade ]] || fail "Package is not vgrade"
+[[ "$(dpkg-deb -f "$deb" Version)" == "$version" ]] || fail "Version is not $version"
+[[ -n "$(dpkg-deb -f "$deb" Maintainer)" ]] || fail "no Maintainer"
+depends=$(dpkg-deb -f "$deb" Depends)
+[[ -n "$depends" ]] || fail "no Depends"
+# Package names in Depends, one per line (alternatives and versions dropped).
+depends_names=$(tr ',|' '\n\n' <<< "$depends" | sed 's/(.*)//; s/[[:space:]]//g' | sort -u)
+
+root="$work/root"
+dpkg-deb -x "$deb" "$root"
+unset LD_LIBRARY_PATH
+
+# Every ELF file of the package: each library it links directly (NEEDED) is either in the
+# package or comes from a package that Depends names.
+mapfile -t elves < <(find "$root" -type f \( -name '*.so*' -o -path '*/bin/*' \) \
+                       -exec sh -c 'head -c 4 "$1" | grep -q ELF' _ {} \; -print)
+[[ ${#elves[@]} -ge 7 ]] || fail "expected vgrade and 6 libraries, found ${#elves[@]} ELF files"
+for elf in "${elves[@]}"; do
+  # ldd: "soname => path (address)", or "path (address)" for the dynamic loader.
+  resolved=$(ldd "$elf" | awk '$2 == "=>" {print $1, $3}
+                               $1 ~ /^\// {n = split($1, p, "/"); print p[n], $1}')
+  for soname in $(readelf -d "$elf" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'); do
+    path=$(awk -v n="$soname" '$1 == n {print $2}' <<< "$resolved")
+    [[ -n "$path" && "$path" != "not" ]] || fail "$elf: $soname not found"
+    [[ "$path" == "$root"/* ]] && continue
+    owner=""
+    for candidate in "$path" "$(readlink -f "$path")" "${path#/usr}" "/usr${path}"; do
+      owner=$(dpkg -S "$candidate" 2>/dev/null | head -1 | cut -d: -f1) && [[ -n "$owner" ]] &&
+        break
+    done
+    [[ -n "$owner" ]] || fail "$elf: no Debian package owns $path ($soname)"
+    grep -qx "$owner" <<< "$depends_names" ||
+      fail "$(basename "$elf") needs $soname from $owner, which Depends does not name: $depends"
+  done
+done
+
+# Runs from the unpacked tree; its own libraries come from there (RPATH).
+vgrade="$root/usr/bin/vgrade"
+out=$("$vgrade" --version)
+[[ "$out" == "vgrade $version" ]] || fail "vgrade --version printed '$out'"
+core_lib=$(ldd "$vgrade" | awk '/libvgrade_core/ {print $3}')
+[[ "$core_lib" == "$root"/* ]] || fail "unpacked vgrade loads libvgrade_core from '$core_lib'"
+[[ -f "$root/usr/share/man/man1/vgrade.1" ]] || fail "no man page"
+[[ -n "$(find "$root" -name vgradeConfig.cmake)" ]] || fail "no vgradeConfig.cmake"
+
+if [[ "$python_module" == ON ]]; then
+  grep -qx python3 <<< "$depends_names" || fail "the Python module is packaged; Depends lacks python3"
+  site="$root/usr/lib/python3/dist-packages"
+  module=$(PYTHONPATH="$site" PYTHONNOUSERSITE=1 "$python" -c 'import vgrade; print(vgrade.__file__)')
+  [[ "$module" == "$site"/* ]] || fail "import vgrade loaded '$module', not the package's"
+  echo "test_deb: import vgrade: $module"
+fi
+echo "test_deb: OK"
