@@ -36,6 +36,8 @@ unset LD_LIBRARY_PATH
 mapfile -t elves < <(find "$root" -type f \( -name '*.so*' -o -path '*/bin/*' \) \
                        -exec sh -c 'head -c 4 "$1" | grep -q ELF' _ {} \; -print)
 [[ ${#elves[@]} -ge 7 ]] || fail "expected vgrade and 6 libraries, found ${#elves[@]} ELF files"
+declare -A needed_from   # soname -> the file that links it (for messages)
+declare -A candidate_of  # a path dpkg may know the library by -> soname
 for elf in "${elves[@]}"; do
   # ldd: "soname => path (address)", or "path (address)" for the dynamic loader.
   resolved=$(ldd "$elf" | awk '$2 == "=>" {print $1, $3}
@@ -44,16 +46,26 @@ for elf in "${elves[@]}"; do
     path=$(awk -v n="$soname" '$1 == n {print $2}' <<< "$resolved")
     [[ -n "$path" && "$path" != "not" ]] || fail "$elf: $soname not found"
     [[ "$path" == "$root"/* ]] && continue
-    owner=""
+    needed_from[$soname]=$(basename "$elf")
+    # With merged /usr a file may be registered under /lib or /usr/lib.
     for candidate in "$path" "$(readlink -f "$path")" "${path#/usr}" "/usr${path}"; do
-      owner=$(dpkg -S "$candidate" 2>/dev/null | head -1 | cut -d: -f1) && [[ -n "$owner" ]] &&
-        break
+      candidate_of[$candidate]=$soname
     done
-    [[ -n "$owner" ]] || fail "$elf: no Debian package owns $path ($soname)"
-    grep -qx "$owner" <<< "$depends_names" ||
-      fail "$(basename "$elf") needs $soname from $owner, which Depends does not name: $depends"
   done
 done
+[[ ${#needed_from[@]} -gt 0 ]] || fail "no library from outside the package: the check saw nothing"
+declare -A owner_of
+while IFS= read -r line; do  # "package:arch: /path"
+  path=${line#*: }
+  [[ -n "${candidate_of[$path]:-}" ]] && owner_of[${candidate_of[$path]}]=${line%%:*}
+done < <(dpkg -S "${!candidate_of[@]}" 2>/dev/null || true)
+for soname in "${!needed_from[@]}"; do
+  owner=${owner_of[$soname]:-}
+  [[ -n "$owner" ]] || fail "${needed_from[$soname]}: no Debian package owns $soname"
+  grep -qx "$owner" <<< "$depends_names" ||
+    fail "${needed_from[$soname]} needs $soname from $owner, which Depends does not name: $depends"
+done
+echo "test_deb: ${#needed_from[@]} libraries from outside the package, each from a package in Depends"
 
 # Runs from the unpacked tree; its own libraries come from there (RPATH).
 vgrade="$root/usr/bin/vgrade"
