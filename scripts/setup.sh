@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config
+  build-essential dpkg-dev cmake pkg-config
   libopenvdb-dev libboost-iostreams-dev libtbb-dev libopenmesh-dev libcgal-dev
   libopenexr-dev libpng-dev libpolyclipping-dev libmuparser-dev nlohmann-json3-dev
   libcli11-dev catch2 libbenchmark-dev
