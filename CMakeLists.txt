@@ -30,11 +30,14 @@ add_subdirectory(tools)
 
 if(VGRADE_BUILD_TESTS)
   enable_testing()
-  add_subdirectory(tests)
 endif()
-# After enable_testing(): python/ registers its pytest suites with CTest.
+# After enable_testing() (python/ registers its pytest suites with CTest) and before tests/
+# (the install tests check the module when its target exists).
 if(VGRADE_BUILD_PYTHON)
   add_subdirectory(python)
+endif()
+if(VGRADE_BUILD_TESTS)
+  add_subdirectory(tests)
 endif()
 if(VGRADE_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
