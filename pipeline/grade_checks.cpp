@@ -6,6 +6,7 @@
 
 #include "core/format.hpp"
 #include "engine/polygon_ops.hpp"
+#include "engine/skeleton.hpp"
 #include "engine/slicer.hpp"
 #include "io/gcode_dialect.hpp"
 #include "io/settings_table.hpp"
@@ -40,8 +41,7 @@ bool field_reads(const fields::FieldSpec& f, const std::string& part) {
 
 double polylines_length(const std::vector<Polyline>& lines) {
   double len = 0.0;
-  for (const Polyline& l : lines)
-    for (std::size_t i = 1; i < l.size(); ++i) len += length(l[i] - l[i - 1]);
+  for (const Polyline& l : lines) len += polyline_length(l);
   return len;
 }
 

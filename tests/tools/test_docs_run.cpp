@@ -11,7 +11,7 @@
 //                      scratch folder, runs `vgrade validate` (exit 0) and `vgrade run
 //                      --export-meshes` and then checks the claims below.
 //   fragment fields    a JSON array of field objects: wrapped as channels.c.fields of a minimal job
-//                      with parts `wall` (build) and `leaf` (child), placeholder files for the
+//                      with parts `wall` (build) and `leaf` (child), a 16 × 16 gray image for each of the
 //                      `.png` files it names, and validated (exit 0: only keys the format knows).
 //   same as FILE       the block is the JSON of that repository file (parsed, compared whole).
 //   output             an example of an output file: it must parse as JSON; nothing is run.
@@ -309,7 +309,7 @@ void check_fragment_fields(const DocBlock& b, const fs::path& scratch) {
   for (const Json& f : fields)
     if (f.contains("file") && f["file"].is_string()) {
       const fs::path file = f["file"].get<std::string>();
-      INFO(b.where << ": placeholder for " << file);
+      INFO(b.where << ": stand-in image for " << file);
       REQUIRE(file.extension() == ".png");
       render::Image8 gray(16, 16, 1);
       vgrade::write_file_atomically(scratch / file, render::encode_png(gray));
