@@ -64,6 +64,22 @@ vgrade::io::Job benchy_leaf_and_coarse_ramp() {
   return job;
 }
 
+/// Issue 18's target 3: Benchy with only the hull ramp (no child), its grid at 0.8 mm with
+/// exact distances, and min_segment_mm 0.05, where the written power holds the 10 W tolerance
+/// on 99.99 % of the path (report.json's accounting; at 0.2 mm the merges put 1.9 % outside).
+/// Its baseline is benchy_plain_fine, the same job without the ramp.
+vgrade::io::Job benchy_hull_ramp() {
+  vgrade::io::Job job = benchy_leaf_and_coarse_ramp();
+  std::vector<vgrade::io::Part> kept;
+  for (auto& p : job.parts)
+    if (p.role == vgrade::io::PartRole::Build) kept.push_back(p);
+  job.parts = kept;
+  job.channels.erase(job.channels.begin());  // the leaf's esp channel
+  job.output.gcode.dialect = vgrade::io::GcodeDialect::LaserPower;
+  job.process.min_segment_mm = 0.05;
+  return job;
+}
+
 /// The trilinear baseline of the same accuracy: a 0.1 mm grid read between voxel centres
 /// (0.004 % of the path over 20 W off; at 0.4 mm trilinear it is 3.5 %, worst 49 W).
 vgrade::io::Job benchy_leaf_and_trilinear_ramp() {
@@ -132,6 +148,12 @@ void BM_BenchyLeafCoarseRamp(benchmark::State& s) {
 void BM_BenchyLeafTrilinearRamp(benchmark::State& s) {
   run_job(s, benchy_leaf_and_trilinear_ramp(), "benchy_leaf_ramp_hull0.1_trilinear");
 }
+void BM_BenchyPlainFine(benchmark::State& s) {
+  vgrade::io::Job job = benchy_hull_ramp();
+  job.channels.front().fields.clear();
+  run_job(s, job, "benchy_plain_fine");
+}
+void BM_BenchyHullRamp(benchmark::State& s) { run_job(s, benchy_hull_ramp(), "benchy_hull_ramp"); }
 void BM_BenchyLeaf(benchmark::State& s) { run_job(s, load("emboss-benchy"), "benchy_leaf"); }
 void BM_BenchyLeafHalo(benchmark::State& s) {
   run_job(s, benchy_leaf_and_halo(), "benchy_leaf_halo");
@@ -141,6 +163,8 @@ BENCHMARK(BM_WallPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2
 BENCHMARK(BM_WallLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_WallLeafGrid)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_BenchyPlain)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_BenchyPlainFine)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+BENCHMARK(BM_BenchyHullRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 BENCHMARK(BM_BenchyLeaf)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeafHalo)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BenchyLeafRamp)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
@@ -164,6 +188,7 @@ int main(int argc, char** argv) {
   ratio("benchy_leaf_ramp", "benchy_plain");
   ratio("benchy_leaf_ramp_hull0.8", "benchy_plain");
   ratio("benchy_leaf_ramp_hull0.1_trilinear", "benchy_plain");
+  ratio("benchy_hull_ramp", "benchy_plain_fine");
   benchmark::Shutdown();
   return 0;
 }

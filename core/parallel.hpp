@@ -5,12 +5,14 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <exception>
 #include <memory>
 #include <optional>
 #include <vector>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
@@ -49,6 +51,30 @@ void for_each_range(std::size_t n, F&& f, ExecutionPolicy policy = ExecutionPoli
   }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                     [&](const tbb::blocked_range<std::size_t>& r) { f(r.begin(), r.end()); });
+}
+
+/// Calls a() and b(), at once on the pool (each may run parallel loops of its own), or one
+/// after the other with ExecutionPolicy::Seq, where b is skipped when a throws. With Par both
+/// run to their end. Then an exception of a is rethrown, else one of b: which error surfaces
+/// does not depend on timing.
+template <typename A, typename B>
+void run_both(A&& a, B&& b, ExecutionPolicy policy = ExecutionPolicy::Par) {
+  std::exception_ptr error_a, error_b;
+  const auto guarded = [](auto& f, std::exception_ptr& error) {
+    try {
+      f();
+    } catch (...) {
+      error = std::current_exception();
+    }
+  };
+  if (policy == ExecutionPolicy::Seq) {
+    guarded(a, error_a);
+    if (!error_a) guarded(b, error_b);
+  } else {
+    tbb::parallel_invoke([&] { guarded(a, error_a); }, [&] { guarded(b, error_b); });
+  }
+  if (error_a) std::rethrow_exception(error_a);
+  if (error_b) std::rethrow_exception(error_b);
 }
 
 /// Calls consume(produce(i)) for i in [0, n): produce on the pool, at most `window` indices at

@@ -11,8 +11,8 @@
 /// with the voxel where the distance has a kink: at edges, corners and medial surfaces);
 /// `distance` (with SdfSettings::exact_distances, the default) is the exact distance to the
 /// nearest of the triangles nearest the 8 voxel centres around the point (walking on to nearer
-/// triangles around that one's corners when its nearest point is on an edge), signed by the
-/// trilinear value. Near Benchy's hull at 0.4 mm voxels: 95 % of points exact, 99 % within
+/// triangles around the corners of the edge or corner its nearest point is on, while it is on
+/// one), signed by the trilinear value. Near Benchy's hull at 0.4 mm voxels: 95 % of points exact, 99 % within
 /// 0.01 mm; trilinear is more than 0.05 mm off at 11 % (tests/fields/test_sdf_grid.cpp).
 
 #include <cstddef>

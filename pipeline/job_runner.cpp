@@ -10,6 +10,7 @@
 #include "core/error.hpp"
 #include "core/format.hpp"
 #include "core/hash.hpp"
+#include "core/parallel.hpp"
 #include "engine/grading.hpp"
 #include "engine/path_planner.hpp"
 #include "engine/slicer.hpp"
@@ -142,16 +143,16 @@ Toolpaths plan_build(const Job& job, const std::vector<PlacedPart>& parts,
 }
 
 fields::PlanarSections section_planes(const Job& job, const std::vector<PlacedPart>& parts,
-                                      const std::string& build_name, const LayerStack& stack,
-                                      const Toolpaths& planned) {
+                                      const std::string& build_name, const LayerStack& stack) {
   fields::PlanarSections sections;
   const std::vector<std::string> sectioned =
       fields::parts_for_sections(job.channels, meshes_by_name(parts), job.sdf, build_name);
   if (sectioned.empty()) return sections;
   sections.to_slicing = stack.to_machine.inverse();
   sections.plane_z.resize(stack.layers.size());
-  for (const LayerToolpaths& l : planned.layers)
-    sections.plane_z.at(static_cast<std::size_t>(l.index)) = l.z_mm - 0.5 * l.height_mm;
+  // A layer's paths are at its top (LayerToolpaths::z_mm) and indexed by its position.
+  for (std::size_t i = 0; i < stack.layers.size(); ++i)
+    sections.plane_z[i] = stack.layers[i].z_top - 0.5 * stack.layers[i].height();
   for (const std::string& name : sectioned) sections.parts[name];  // cut by cut_sections
   return sections;
 }
@@ -340,18 +341,28 @@ JobResult compute_job(const Job& job, const ProgressFn& progress, JobCache* cach
   result.clipping = clip_build(job, parts, build.name, result.stack, &summary.warnings);
   summary.timings.slice_s = seconds_since(t0);
 
-  t0 = Clock::now();
-  result.planned = plan_build(job, parts, result.stack, channel_schema(job), &result.plan);
-  summary.segments_planned = result.planned.segment_count();
-  summary.timings.plan_s = seconds_since(t0);
-
-  if (!graded_job_channels(job).empty()) {
-    t0 = Clock::now();
-    const fields::PlanarSections planes =
-        section_planes(job, parts, build.name, result.stack, result.planned);
+  // The fields do not depend on the paths: they are built while the layers are planned (the
+  // OpenVDB module's loading and meshToVolume's serial stretches then overlap planning).
+  const bool grading = !graded_job_channels(job).empty();
+  const auto plan_paths = [&] {
+    const auto t = Clock::now();
+    result.planned = plan_build(job, parts, result.stack, channel_schema(job), &result.plan);
+    summary.timings.plan_s = seconds_since(t);
+  };
+  const auto make_fields = [&] {
+    const auto t = Clock::now();
+    const fields::PlanarSections planes = section_planes(job, parts, build.name, result.stack);
     result.fields = build_fields(job, parts, build.name, result.stack, planes, cache, progress);
+    summary.timings.fields_s = seconds_since(t);
+  };
+  if (grading)
+    run_both(plan_paths, make_fields);
+  else
+    plan_paths();
+  summary.segments_planned = result.planned.segment_count();
+
+  if (grading) {
     for (const std::string& w : result.fields->report().warnings) summary.warnings.push_back(w);
-    summary.timings.fields_s = seconds_since(t0);
 
     t0 = Clock::now();
     result.graded = grade_build(job, result.planned, *result.fields, &result.grade, progress);

@@ -57,7 +57,7 @@ struct RunOptions {
 };
 
 /// Stage timings in seconds (wall clock; not written to any file, so outputs stay
-/// byte-identical).
+/// byte-identical). A graded job builds its fields while it plans: plan_s and fields_s overlap.
 struct RunTimings {
   double load_s = 0, slice_s = 0, plan_s = 0, fields_s = 0, grade_s = 0, write_s = 0;
 };

@@ -82,10 +82,9 @@ Toolpaths plan_build(const io::Job& job, const std::vector<PlacedPart>& parts,
 
 /// Sections: the parts a job evaluates from exact cross-sections (regions without a blend on
 /// closed parts) and the planes the grader samples them at (each layer's mid-height), not yet
-/// cut (empty layer lists).
+/// cut (empty layer lists). Needs no paths, so the fields can be built while planning.
 fields::PlanarSections section_planes(const io::Job& job, const std::vector<PlacedPart>& parts,
-                                      const std::string& build_name, const LayerStack& stack,
-                                      const Toolpaths& planned);
+                                      const std::string& build_name, const LayerStack& stack);
 
 /// Cuts every part named in `sections` at the build's layers (fills its layer list).
 void cut_sections(const io::Job& job, const std::vector<PlacedPart>& parts,

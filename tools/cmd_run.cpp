@@ -81,7 +81,7 @@ void run(const RunArgs& args, Context& ctx) {
     append_fixed(out, s.timings.plan_s, 3);
     out += " s, fields ";
     append_fixed(out, s.timings.fields_s, 3);
-    out += " s, grade ";
+    out += s.timings.fields_s > 0.0 ? " s while planning, grade " : " s, grade ";
     append_fixed(out, s.timings.grade_s, 3);
     out += " s, write ";
     append_fixed(out, s.timings.write_s, 3);

@@ -65,12 +65,19 @@ double VdbReader::distance(Vec3 p) {
         ids.begin() + static_cast<std::ptrdiff_t>(n))
       ids[n++] = id;
   }
-  // The best triangle so far (ties to the lower index), and whether q's nearest point on it
-  // lies inside it, off its edges.
+  // The best triangle so far (ties to the lower index), the barycentric coordinates of q's
+  // nearest point on it, and the triangles measured already (a fan shares most of its
+  // triangles with the candidates and with the fan walked before it; measuring one twice
+  // cannot change the best).
   double best = std::numeric_limits<double>::infinity();
   std::uint32_t best_id = 0;
-  bool interior = false;
+  openvdb::Vec3d best_uvw(1.0, 0.0, 0.0);
+  std::array<std::uint32_t, 64> seen{};
+  std::size_t n_seen = 0;
   const auto consider = [&](std::uint32_t id) {
+    const auto seen_end = seen.begin() + static_cast<std::ptrdiff_t>(n_seen);
+    if (std::find(seen.begin(), seen_end, id) != seen_end) return;
+    if (n_seen < seen.size()) seen[n_seen++] = id;
     const auto& t = im.triangles[id];
     openvdb::Vec3d uvw;
     const openvdb::Vec3d cp = openvdb::math::closestPointOnTriangleToPoint(t[0], t[1], t[2], q, uvw);
@@ -78,18 +85,25 @@ double VdbReader::distance(Vec3 p) {
     if (d2 < best || (d2 == best && id < best_id)) {
       best = d2;
       best_id = id;
-      interior = uvw[0] > 1e-9 && uvw[1] > 1e-9 && uvw[2] > 1e-9;
+      best_uvw = uvw;
     }
   };
+  const auto on_corner = [](double w) { return w > 1e-9; };
   for (std::size_t k = 0; k < n; ++k) consider(static_cast<std::uint32_t>(ids[k]));
   if (!std::isfinite(best)) return phi;  // degenerate candidates only
-  // Walk to a nearer triangle around the best one's corners while there is one (the voxel
-  // centres' nearest triangles can miss q's own by a few triangles on a fine mesh).
-  for (int step = 0; step < 16 && !interior; ++step) {
+  // While q's nearest point on the best triangle is on its boundary, walk to a nearer triangle
+  // around that edge's two corners, or that corner's (the voxel centres' nearest triangles can
+  // miss q's own by a few triangles on a fine mesh).
+  for (int step = 0; step < 16; ++step) {
+    const openvdb::Vec3d at = best_uvw;
+    if (on_corner(at[0]) && on_corner(at[1]) && on_corner(at[2])) break;  // inside the triangle
     const std::uint32_t from = best_id;
-    for (const std::uint32_t v : im.corners[from])
-      for (std::uint32_t k = im.vertex_start[v]; k < im.vertex_start[v + 1]; ++k)
-        if (im.vertex_triangles[k] != from) consider(im.vertex_triangles[k]);
+    for (int k = 0; k < 3; ++k) {
+      if (!on_corner(at[k])) continue;  // not a corner of the feature q's nearest point is on
+      const std::uint32_t v = im.corners[from][static_cast<std::size_t>(k)];
+      for (std::uint32_t j = im.vertex_start[v]; j < im.vertex_start[v + 1]; ++j)
+        consider(im.vertex_triangles[j]);
+    }
     if (best_id == from) break;
   }
   const double d = std::sqrt(best) * st.voxel;
