@@ -83,6 +83,7 @@ awk -v a="$(value volume_mm3)" -v b="$(json_value volume_mm3 "$work/info.json")"
 LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" run "$job" -o "$work/run" --no-previews -q
 loaded_vdb=$(sed -n 's/.*file=\([^ ]*libvgrade_vdb\.so\) .*/\1/p' "$work"/ld.* | head -n1)
 [[ "$loaded_vdb" == "$prefix"/* ]] || fail "installed vgrade loaded the OpenVDB module from '$loaded_vdb'"
+! grep -q 'file=[^ ]*\(libvgrade_cgal\|libgmp\)' "$work"/ld.* || fail "vgrade run mapped the CGAL module"
 # A 3MF file: the installed vgrade_io loads the 3MF module (io/project_3mf_module.hpp) from
 # beside itself in the prefix; a plain mesh maps neither it nor lib3MF.
 [[ -n "$(find "$prefix" -name libvgrade_3mf.so)" ]] || fail "not installed: libvgrade_3mf.so"
@@ -94,6 +95,13 @@ loaded_3mf=$(sed -n 's/.*file=\([^ ]*libvgrade_3mf\.so\) .*/\1/p' "$work"/ld.* |
 rm -f "$work"/ld.*
 LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" info "$mesh" > /dev/null
 ! grep -q 'file=[^ ]*lib3MF' "$work"/ld.* || fail "vgrade info on $mesh mapped lib3MF"
+# A repair: the installed vgrade_repair loads the CGAL module (repair/repair_module.hpp) from
+# beside itself in the prefix (the job's run above mapped neither it nor GMP).
+[[ -n "$(find "$prefix" -name libvgrade_cgal.so)" ]] || fail "not installed: libvgrade_cgal.so"
+rm -f "$work"/ld.*
+LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" repair "$mesh" -o "$work/repaired.stl" -q
+loaded_cgal=$(sed -n 's/.*file=\([^ ]*libvgrade_cgal\.so\) .*/\1/p' "$work"/ld.* | head -n1)
+[[ "$loaded_cgal" == "$prefix"/* ]] || fail "installed vgrade loaded the CGAL module from '$loaded_cgal'"
 for key in layers segments_planned segments_graded; do
   expected=$(json_value "$key" "$work/run/report.json")
   [[ -n "$expected" && "$(value "$key")" == "$expected" ]] ||

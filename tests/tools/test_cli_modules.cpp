@@ -3,7 +3,8 @@
 // ramp (a distance grid) and not for `--version`, a plain slice, a job whose regions are
 // evaluated from exact sections or an expression without distances; the 3MF module
 // (io/project_3mf_module.hpp) with lib3MF, libzip and libcrypto for a 3MF file and not for
-// any of those. A module missing from the libraries' folder is an internal error naming the
+// any of those; the CGAL module (repair/repair_module.hpp) with GMP and MPFR for a repair or a
+// self-intersection search (`vgrade info`) and not for a slice or a run. A module missing from the libraries' folder is an internal error naming the
 // paths tried. Volume fields through the CLI: tests/tools/test_cli_fields.cpp.
 #include <catch2/catch.hpp>
 
@@ -89,10 +90,12 @@ TEST_CASE("jobs without grids do not load the OpenVDB module", "[tools][cli][fie
   CHECK_FALSE(version.has("libvgrade_vdb"));
   CHECK_FALSE(version.has("libopenvdb"));
   CHECK(version.has("libvgrade_fields"));  // linked, so the check above can see libraries
-  for (const char* lib : {"libvgrade_3mf", "lib3MF", "libzip", "libcrypto"}) {
+  for (const char* lib :
+       {"libvgrade_3mf", "lib3MF", "libzip", "libcrypto", "libvgrade_cgal", "libgmp", "libmpfr"}) {
     INFO(lib);
     CHECK_FALSE(version.has(lib));
   }
+  CHECK(version.has("libvgrade_repair"));
 
   const auto mesh = test::model_path("box_20mm_cube.obj");
   const LoaderRun slice =
@@ -105,6 +108,8 @@ TEST_CASE("jobs without grids do not load the OpenVDB module", "[tools][cli][fie
   CHECK_FALSE(slice.has("libopenvdb"));
   CHECK_FALSE(slice.has("libvgrade_3mf"));
   CHECK_FALSE(slice.has("lib3MF"));
+  CHECK_FALSE(slice.has("libvgrade_cgal"));
+  CHECK_FALSE(slice.has("libgmp"));
 
   // The leaf's region without a blend: exact sections, no grid.
   const LoaderRun emboss =
@@ -118,6 +123,7 @@ TEST_CASE("jobs without grids do not load the OpenVDB module", "[tools][cli][fie
   CHECK(emboss_report["fields"]["exact_sections"].size() == 1);
   CHECK_FALSE(emboss.has("libvgrade_vdb"));
   CHECK_FALSE(emboss.has("libopenvdb"));
+  CHECK_FALSE(emboss.has("libvgrade_cgal"));
 
   // An expression of the position only.
   const auto expr = wall_job(dir, nlohmann::json::parse(R"({"esp": {"unit": "ratio",
@@ -198,6 +204,36 @@ TEST_CASE("a missing OpenVDB module is an internal error naming the paths tried"
   CHECK(info.exit_code == 3);
   CHECK_THAT(info.output, Catch::Contains("3MF module libvgrade_3mf.so") &&
                               Catch::Contains((libs / "libvgrade_3mf.so").string() + ": not found"));
+
+  // And the CGAL module: `vgrade repair` writes nothing without it.
+  const LoaderRun repair = run_watched(
+      "repair " + test::quoted(test::source_path("examples/emboss-wall/oak_leaf.stl")) + " -o " +
+          test::quoted(dir / "leaf.stl"),
+      dir, "LD_LIBRARY_PATH=" + test::quoted(libs));
+  // (The copy of libvgrade_repair needs nothing not already loaded, so LD_DEBUG does not name
+  // its path; the message does: the module was looked for beside it.)
+  CHECK(repair.exit_code == 3);
+  CHECK_THAT(repair.output,
+             Catch::Contains("CGAL module libvgrade_cgal.so") &&
+                 Catch::Contains((libs / "libvgrade_cgal.so").string() + ": not found"));
+  CHECK_FALSE(fs::exists(dir / "leaf.stl"));
+}
+
+TEST_CASE("a repair and a self-intersection search load the CGAL module beside libvgrade_repair",
+          "[tools][cli][repair]") {
+  const auto dir = test::scratch_dir("cli-cgal-module");
+  const std::string leaf = test::quoted(test::source_path("examples/emboss-wall/oak_leaf.stl"));
+  const std::string repair_dir =
+      fs::path(VGRADE_BINARY).parent_path().parent_path().string() + "/repair/libvgrade_cgal";
+  const LoaderRun repair = run_watched("repair " + leaf + " -o " + test::quoted(dir / "leaf.stl"), dir);
+  REQUIRE(repair.exit_code == 0);
+  CHECK(fs::file_size(dir / "leaf.stl") > 1000);
+  CHECK(repair.loaded.find(repair_dir) != std::string::npos);
+  // `vgrade info` counts self-intersecting pairs, through the same module.
+  const LoaderRun info = run_watched("info " + leaf, dir);
+  REQUIRE(info.exit_code == 0);
+  CHECK_THAT(info.output, Catch::Contains("self-intersections: 0 face pairs"));
+  CHECK(info.loaded.find(repair_dir) != std::string::npos);
 }
 
 TEST_CASE("reading a 3MF file loads the 3MF module beside libvgrade_io", "[tools][cli][io]") {

@@ -13,10 +13,10 @@
 #include <utility>
 #include <vector>
 
-#include "repair/cgal_setup.hpp"
+#include "repair/cgal/cgal_setup.hpp"
 #include "repair/mesh_repair.hpp"
 
-namespace vgrade::repair {
+namespace vgrade::repair::cgal {
 
 namespace detail {
 
@@ -125,4 +125,4 @@ SelfIntersections find_self_intersections(const TriangleMesh& mesh) {
   return out;
 }
 
-}  // namespace vgrade::repair
+}  // namespace vgrade::repair::cgal
