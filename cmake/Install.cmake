@@ -6,6 +6,7 @@
 #   <libdir>/libvgrade_vdb.so                  the OpenVDB module vgrade_fields loads on first use
 #   <libdir>/libvgrade_3mf.so                  the 3MF module vgrade_io loads on first use
 #   <libdir>/libvgrade_cgal.so                 the CGAL module vgrade_repair loads on first use
+#   <libdir>/libvgrade_exr.so                  the OpenEXR module vgrade_io loads on first use
 #   include/vgrade/<lib>/*.hpp                 public headers: #include "core/mesh.hpp"
 #   <libdir>/cmake/vgrade/                     find_package(vgrade CONFIG): vgrade::core ... pipeline
 #   share/man/man1/vgrade.1                    generated from `vgrade --help` at build time
@@ -45,6 +46,11 @@ endif()
 if(TARGET vgrade_3mf)
   set_target_properties(vgrade_3mf PROPERTIES INSTALL_RPATH "$ORIGIN")
   install(TARGETS vgrade_3mf LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
+endif()
+# The OpenEXR module, beside libvgrade_io, which looks for it there (io/exr_module.hpp).
+if(TARGET vgrade_exr)
+  set_target_properties(vgrade_exr PROPERTIES INSTALL_RPATH "$ORIGIN")
+  install(TARGETS vgrade_exr LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
 endif()
 # The CGAL module, beside libvgrade_repair, which looks for it there (repair/repair_module.hpp).
 if(TARGET vgrade_cgal)

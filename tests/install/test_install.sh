@@ -102,6 +102,13 @@ rm -f "$work"/ld.*
 LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" repair "$mesh" -o "$work/repaired.stl" -q
 loaded_cgal=$(sed -n 's/.*file=\([^ ]*libvgrade_cgal\.so\) .*/\1/p' "$work"/ld.* | head -n1)
 [[ "$loaded_cgal" == "$prefix"/* ]] || fail "installed vgrade loaded the CGAL module from '$loaded_cgal'"
+# An EXR slice of the job's fields: the OpenEXR module (io/exr_module.hpp), from the prefix.
+[[ -n "$(find "$prefix" -name libvgrade_exr.so)" ]] || fail "not installed: libvgrade_exr.so"
+rm -f "$work"/ld.*
+LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" fields slice "$job" --plane z=5 \
+  --resolution 1 -o "$work/slice.exr" > /dev/null
+loaded_exr=$(sed -n 's/.*file=\([^ ]*libvgrade_exr\.so\) .*/\1/p' "$work"/ld.* | head -n1)
+[[ "$loaded_exr" == "$prefix"/* ]] || fail "installed vgrade loaded the OpenEXR module from '$loaded_exr'"
 for key in layers segments_planned segments_graded; do
   expected=$(json_value "$key" "$work/run/report.json")
   [[ -n "$expected" && "$(value "$key")" == "$expected" ]] ||

@@ -4,7 +4,8 @@
 // evaluated from exact sections or an expression without distances; the 3MF module
 // (io/project_3mf_module.hpp) with lib3MF, libzip and libcrypto for a 3MF file and not for
 // any of those; the CGAL module (repair/repair_module.hpp) with GMP and MPFR for a repair or a
-// self-intersection search (`vgrade info`) and not for a slice or a run. A module missing from the libraries' folder is an internal error naming the
+// self-intersection search (`vgrade info`) and not for a slice or a run; the OpenEXR module
+// (io/exr_module.hpp) with OpenEXR for an EXR file (`fields slice`) only. A module missing from the libraries' folder is an internal error naming the
 // paths tried. Volume fields through the CLI: tests/tools/test_cli_fields.cpp.
 #include <catch2/catch.hpp>
 
@@ -79,6 +80,13 @@ fs::path wall_job(const fs::path& dir, const nlohmann::json& channels, bool with
   return file;
 }
 
+// The wall with an expression of the position only (no grid).
+fs::path expression_job(const fs::path& dir) {
+  return wall_job(dir, nlohmann::json::parse(R"({"esp": {"unit": "ratio", "nominal": 1.0,
+      "tolerance": 0.01, "fields": [{"type": "expression", "expression": "z < 75 ? 1.2 : 1.0"}]}})"),
+                  false);
+}
+
 }  // namespace
 
 TEST_CASE("jobs without grids do not load the OpenVDB module", "[tools][cli][fields]") {
@@ -91,7 +99,8 @@ TEST_CASE("jobs without grids do not load the OpenVDB module", "[tools][cli][fie
   CHECK_FALSE(version.has("libopenvdb"));
   CHECK(version.has("libvgrade_fields"));  // linked, so the check above can see libraries
   for (const char* lib :
-       {"libvgrade_3mf", "lib3MF", "libzip", "libcrypto", "libvgrade_cgal", "libgmp", "libmpfr"}) {
+       {"libvgrade_3mf", "lib3MF", "libzip", "libcrypto", "libvgrade_cgal", "libgmp", "libmpfr",
+        "libvgrade_exr", "libOpenEXR", "libIex", "libImath"}) {
     INFO(lib);
     CHECK_FALSE(version.has(lib));
   }
@@ -110,6 +119,8 @@ TEST_CASE("jobs without grids do not load the OpenVDB module", "[tools][cli][fie
   CHECK_FALSE(slice.has("lib3MF"));
   CHECK_FALSE(slice.has("libvgrade_cgal"));
   CHECK_FALSE(slice.has("libgmp"));
+  CHECK_FALSE(slice.has("libvgrade_exr"));
+  CHECK_FALSE(slice.has("libOpenEXR"));
 
   // The leaf's region without a blend: exact sections, no grid.
   const LoaderRun emboss =
@@ -124,12 +135,10 @@ TEST_CASE("jobs without grids do not load the OpenVDB module", "[tools][cli][fie
   CHECK_FALSE(emboss.has("libvgrade_vdb"));
   CHECK_FALSE(emboss.has("libopenvdb"));
   CHECK_FALSE(emboss.has("libvgrade_cgal"));
+  CHECK_FALSE(emboss.has("libOpenEXR"));  // its previews are PNG
 
   // An expression of the position only.
-  const auto expr = wall_job(dir, nlohmann::json::parse(R"({"esp": {"unit": "ratio",
-      "nominal": 1.0, "tolerance": 0.01, "fields": [{"type": "expression",
-      "expression": "z < 75 ? 1.2 : 1.0"}]}})"),
-                             false);
+  const auto expr = expression_job(dir);
   const LoaderRun expression =
       run_watched("run " + quoted(expr) + " -o " + quoted(dir / "expr") + " --no-previews -q", dir);
   CHECK(expression.exit_code == 0);
@@ -160,7 +169,7 @@ TEST_CASE("a job with a distance grid loads the OpenVDB module beside libvgrade_
   CHECK(ramp.loaded.find(fields_dir) != std::string::npos);
 }
 
-TEST_CASE("a missing OpenVDB module is an internal error naming the paths tried",
+TEST_CASE("a missing module is an internal error naming the paths tried",
           "[tools][cli][fields]") {
   // The vgrade libraries copied into a folder without the module, found there first through
   // LD_LIBRARY_PATH (the build tree's RUNPATH comes after it).
@@ -217,6 +226,33 @@ TEST_CASE("a missing OpenVDB module is an internal error naming the paths tried"
              Catch::Contains("CGAL module libvgrade_cgal.so") &&
                  Catch::Contains((libs / "libvgrade_cgal.so").string() + ": not found"));
   CHECK_FALSE(fs::exists(dir / "leaf.stl"));
+
+  // And the OpenEXR module: `fields slice` writes no EXR without it. (It also builds the part's
+  // distance grid, so the OpenVDB module joins the copies first.)
+  fs::copy_file(build / "fields" / "libvgrade_vdb.so", libs / "libvgrade_vdb.so");
+  const LoaderRun slice = run_watched(
+      "fields slice " + test::quoted(expression_job(dir)) + " --plane z=10 --resolution 1 -o " +
+          test::quoted(dir / "slice.exr"),
+      dir, "LD_LIBRARY_PATH=" + test::quoted(libs));
+  CHECK(slice.exit_code == 3);
+  CHECK_THAT(slice.output,
+             Catch::Contains("OpenEXR module libvgrade_exr.so") &&
+                 Catch::Contains((libs / "libvgrade_exr.so").string() + ": not found"));
+  CHECK_FALSE(fs::exists(dir / "slice.exr"));
+}
+
+TEST_CASE("writing an EXR file loads the OpenEXR module beside libvgrade_io", "[tools][cli][io]") {
+  const auto dir = test::scratch_dir("cli-exr-module");
+  const LoaderRun slice = run_watched("fields slice " + test::quoted(expression_job(dir)) +
+                                          " --plane z=10 --resolution 1 -o " +
+                                          test::quoted(dir / "slice.exr"),
+                                      dir);
+  REQUIRE(slice.exit_code == 0);
+  CHECK(fs::file_size(dir / "slice.exr") > 500);
+  CHECK(slice.has("libOpenEXR"));
+  const std::string io_dir =
+      fs::path(VGRADE_BINARY).parent_path().parent_path().string() + "/io/libvgrade_exr";
+  CHECK(slice.loaded.find(io_dir) != std::string::npos);
 }
 
 TEST_CASE("a repair and a self-intersection search load the CGAL module beside libvgrade_repair",
