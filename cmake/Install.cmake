@@ -7,6 +7,7 @@
 #   <libdir>/libvgrade_3mf.so                  the 3MF module vgrade_io loads on first use
 #   <libdir>/libvgrade_cgal.so                 the CGAL module vgrade_repair loads on first use
 #   <libdir>/libvgrade_exr.so                  the OpenEXR module vgrade_io loads on first use
+#   <libdir>/libvgrade_ply.so                  the PLY module (OpenMesh) vgrade_io loads on first use
 #   include/vgrade/<lib>/*.hpp                 public headers: #include "core/mesh.hpp"
 #   <libdir>/cmake/vgrade/                     find_package(vgrade CONFIG): vgrade::core ... pipeline
 #   share/man/man1/vgrade.1                    generated from `vgrade --help` at build time
@@ -51,6 +52,11 @@ endif()
 if(TARGET vgrade_exr)
   set_target_properties(vgrade_exr PROPERTIES INSTALL_RPATH "$ORIGIN")
   install(TARGETS vgrade_exr LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
+endif()
+# The PLY module, beside libvgrade_io, which looks for it there (io/ply_module.hpp).
+if(TARGET vgrade_ply)
+  set_target_properties(vgrade_ply PROPERTIES INSTALL_RPATH "$ORIGIN")
+  install(TARGETS vgrade_ply LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
 endif()
 # The CGAL module, beside libvgrade_repair, which looks for it there (repair/repair_module.hpp).
 if(TARGET vgrade_cgal)

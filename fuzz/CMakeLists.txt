@@ -19,13 +19,16 @@ function(vgrade_fuzzer name)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
 endfunction()
 
-# The mesh reader (io/mesh_reader.cpp and its per-format mesh_reader_*.cpp) is compiled once
-# for the four mesh targets.
+# The mesh reader (io/mesh_reader.cpp and its per-format mesh_reader_*.cpp, with the PLY
+# module's OpenMesh reader, io/ply/, linked in as a static build does) is compiled once for the
+# four mesh targets.
 file(GLOB VGRADE_FUZZ_MESH_READER_SOURCES CONFIGURE_DEPENDS
-     ${PROJECT_SOURCE_DIR}/io/mesh_reader*.cpp)
+     ${PROJECT_SOURCE_DIR}/io/mesh_reader*.cpp ${PROJECT_SOURCE_DIR}/io/ply/*.cpp)
 add_library(vgrade_fuzz_mesh_reader OBJECT ${VGRADE_FUZZ_MESH_READER_SOURCES}
             ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp ${PROJECT_SOURCE_DIR}/core/mesh.cpp)
 target_link_libraries(vgrade_fuzz_mesh_reader PRIVATE vgrade::core OpenMeshCore)
+target_compile_definitions(vgrade_fuzz_mesh_reader PRIVATE VGRADE_PLY_LINKED
+                           VGRADE_VERSION="${PROJECT_VERSION}")
 target_compile_features(vgrade_fuzz_mesh_reader PRIVATE cxx_std_20)
 target_compile_options(vgrade_fuzz_mesh_reader PRIVATE -fsanitize=fuzzer-no-link,address,undefined
                        -fno-omit-frame-pointer -g)

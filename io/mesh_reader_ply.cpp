@@ -1,120 +1,46 @@
-#include <OpenMesh/Core/IO/IOManager.hh>
-#include <OpenMesh/Core/IO/MeshIO.hh>
-#include <OpenMesh/Core/IO/importer/BaseImporter.hh>
-#include <OpenMesh/Core/System/omstream.hh>
 #include <charconv>
-#include <mutex>
 #include <system_error>
 
 #include "core/error.hpp"
+#include "core/module_loader.hpp"
 #include "io/mesh_reader_impl.hpp"
+#include "io/ply_module.hpp"
+
+#ifndef VGRADE_VERSION
+#error "VGRADE_VERSION must be defined (io/CMakeLists.txt)"
+#endif
 
 namespace vgrade::io::detail {
 
 namespace {
 
-// PLY (ASCII and binary, many property layouts) goes through OpenMesh's reader into a face soup:
-// no half-edge structure, so nothing is dropped for being non-manifold.
+// PLY bodies go through OpenMesh's reader, in the PLY module (io/ply_module.hpp), loaded on
+// first use; the header is checked here first.
+#ifdef VGRADE_PLY_LINKED
 
-class SoupImporter final : public OpenMesh::IO::BaseImporter {
- public:
-  Soup soup;
-  std::size_t faces_seen = 0;
-  std::size_t bad_references = 0;  // faces naming a vertex that does not exist
+const PlyModule* load_module() { return vgrade_ply_module(); }
 
-  using VH = OpenMesh::VertexHandle;
-  using HH = OpenMesh::HalfedgeHandle;
-  using FH = OpenMesh::FaceHandle;
-  using EH = OpenMesh::EdgeHandle;
+#else
 
-  VH add_vertex(const OpenMesh::Vec3f& p) override { return push({p[0], p[1], p[2]}); }
-  VH add_vertex(const OpenMesh::Vec3d& p) override { return push({p[0], p[1], p[2]}); }
-  VH add_vertex() override { return push({}); }
-  void set_point(VH v, const OpenMesh::Vec3f& p) override {
-    if (v.is_valid() && static_cast<std::size_t>(v.idx()) < soup.points.size())
-      soup.points[static_cast<std::size_t>(v.idx())] = {p[0], p[1], p[2]};
-  }
+#ifndef VGRADE_PLY_MODULE_FILE
+#error "VGRADE_PLY_MODULE_FILE and VGRADE_PLY_INSTALL_LIBDIR: see io/CMakeLists.txt"
+#endif
 
-  FH add_face(const VHandles& handles) override {
-    ++faces_seen;
-    corners_.clear();
-    for (const VH& v : handles) {
-      if (!v.is_valid() || static_cast<std::size_t>(v.idx()) >= soup.points.size()) {
-        ++bad_references;
-        return FH();
-      }
-      corners_.push_back(static_cast<std::uint32_t>(v.idx()));
-    }
-    soup.add_polygon(corners_);
-    return FH(static_cast<int>(faces_seen - 1));
-  }
-
-  // Half-edge level construction and attributes are not needed for a face soup.
-  HH add_edge(VH, VH) override { return HH(); }
-  FH add_face(HH) override { return FH(); }
-  void add_face_texcoords(FH, VH, const std::vector<OpenMesh::Vec2f>&) override {}
-  void add_face_texcoords(FH, VH, const std::vector<OpenMesh::Vec3f>&) override {}
-  void set_face_texindex(FH, int) override {}
-  void set_halfedge(VH, HH) override {}
-  void set_normal(VH, const OpenMesh::Vec3f&) override {}
-  void set_normal(VH, const OpenMesh::Vec3d&) override {}
-  void set_color(VH, const OpenMesh::Vec3uc&) override {}
-  void set_color(VH, const OpenMesh::Vec4uc&) override {}
-  void set_color(VH, const OpenMesh::Vec3f&) override {}
-  void set_color(VH, const OpenMesh::Vec4f&) override {}
-  void set_texcoord(VH, const OpenMesh::Vec2f&) override {}
-  void set_status(VH, const OpenMesh::Attributes::StatusInfo&) override {}
-  void set_next(HH, HH) override {}
-  void set_face(HH, FH) override {}
-  void request_face_texcoords2D() override {}
-  void set_texcoord(HH, const OpenMesh::Vec2f&) override {}
-  void set_texcoord(VH, const OpenMesh::Vec3f&) override {}
-  void set_texcoord(HH, const OpenMesh::Vec3f&) override {}
-  void set_status(HH, const OpenMesh::Attributes::StatusInfo&) override {}
-  void set_color(EH, const OpenMesh::Vec3uc&) override {}
-  void set_color(EH, const OpenMesh::Vec4uc&) override {}
-  void set_color(EH, const OpenMesh::Vec3f&) override {}
-  void set_color(EH, const OpenMesh::Vec4f&) override {}
-  void set_status(EH, const OpenMesh::Attributes::StatusInfo&) override {}
-  void set_normal(FH, const OpenMesh::Vec3f&) override {}
-  void set_normal(FH, const OpenMesh::Vec3d&) override {}
-  void set_color(FH, const OpenMesh::Vec3uc&) override {}
-  void set_color(FH, const OpenMesh::Vec4uc&) override {}
-  void set_color(FH, const OpenMesh::Vec3f&) override {}
-  void set_color(FH, const OpenMesh::Vec4f&) override {}
-  void set_status(FH, const OpenMesh::Attributes::StatusInfo&) override {}
-  void add_texture_information(int, std::string) override {}
-
-  void reserve(unsigned int n_vertices, unsigned int, unsigned int n_faces) override {
-    // The counts come from the file's header: trust them only as far as the file is long.
-    soup.points.reserve(std::min<std::size_t>(n_vertices, max_elements));
-    soup.triangles.reserve(std::min<std::size_t>(n_faces, max_elements));
-  }
-  std::size_t max_elements = 0;  ///< file size in bytes: no element takes less than a byte
-  std::size_t n_vertices() const override { return soup.points.size(); }
-  std::size_t n_faces() const override { return faces_seen; }
-  std::size_t n_edges() const override { return 0; }
-
- private:
-  VH push(Vec3 p) {
-    soup.points.push_back(p);
-    return VH(static_cast<int>(soup.points.size() - 1));
-  }
-  std::vector<std::uint32_t> corners_;
-};
-
-// OpenMesh's reader registry and its log streams are process-wide; library code must not
-// print, so the streams are switched off once and reads are serialised.
-std::mutex& openmesh_mutex() {
-  static std::mutex mutex;
-  static std::once_flag silenced;
-  std::call_once(silenced, [] {
-    ::omerr().disable();
-    ::omlog().disable();
-    ::omout().disable();
-  });
-  return mutex;
+const PlyModule* load_module() {
+  ModuleSpec spec;
+  spec.title = "PLY module";
+  spec.file = VGRADE_PLY_MODULE_FILE;
+  spec.install_libdir = VGRADE_PLY_INSTALL_LIBDIR;
+  spec.entry = "vgrade_ply_module";
+  spec.version = VGRADE_VERSION;
+  spec.purpose = "reading PLY files needs";
+  spec.anchor = reinterpret_cast<const void*>(&ply_module_loaded);
+  return static_cast<const PlyModule*>(load_vgrade_module(spec));
 }
+
+#endif
+
+LazyModule<PlyModule> g_module{load_module};
 
 // The element counts a PLY header announces, and whether the body is ASCII.
 struct PlyElement {
@@ -293,15 +219,8 @@ Soup read_ply(const std::filesystem::path& path, std::string_view data) {
                            " elements, body has " + std::to_string(element_lines) + " lines");
     }
   }
-  SoupImporter importer;
-  importer.max_elements = data.size();
-  bool ok = false;
-  {
-    std::lock_guard lock(openmesh_mutex());
-    OpenMesh::IO::Options options;
-    ok = OpenMesh::IO::IOManager().read(file, importer, options);
-  }
-  if (!ok) throw InputError(file, "", "cannot parse as PLY (malformed file)");
+  PlyBody importer = g_module.get().read(file, data.size());
+  if (!importer.ok) throw InputError(file, "", "cannot parse as PLY (malformed file)");
   if (importer.bad_references > 0) {
     throw InputError(
         file, "",
@@ -319,3 +238,9 @@ Soup read_ply(const std::filesystem::path& path, std::string_view data) {
 }
 
 }  // namespace vgrade::io::detail
+
+namespace vgrade::io {
+
+bool ply_module_loaded() { return detail::g_module.loaded(); }
+
+}  // namespace vgrade::io

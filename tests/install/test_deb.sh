@@ -82,6 +82,7 @@ fields_lib=$(find "$root" -name 'libvgrade_fields.so.*' -type f | head -n1)
 io_lib=$(find "$root" -name 'libvgrade_io.so.*' -type f | head -n1)
 [[ -f "$(dirname "$io_lib")/libvgrade_3mf.so" ]] || fail "no libvgrade_3mf.so beside $io_lib"
 [[ -f "$(dirname "$io_lib")/libvgrade_exr.so" ]] || fail "no libvgrade_exr.so beside $io_lib"
+[[ -f "$(dirname "$io_lib")/libvgrade_ply.so" ]] || fail "no libvgrade_ply.so beside $io_lib"
 repair_lib=$(find "$root" -name 'libvgrade_repair.so.*' -type f | head -n1)
 [[ -f "$(dirname "$repair_lib")/libvgrade_cgal.so" ]] || fail "no libvgrade_cgal.so beside $repair_lib"
 [[ -n "$(find "$root" -name vgradeConfig.cmake)" ]] || fail "no vgradeConfig.cmake"

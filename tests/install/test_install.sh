@@ -109,6 +109,14 @@ LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" fields slice "$job" --plane 
   --resolution 1 -o "$work/slice.exr" > /dev/null
 loaded_exr=$(sed -n 's/.*file=\([^ ]*libvgrade_exr\.so\) .*/\1/p' "$work"/ld.* | head -n1)
 [[ "$loaded_exr" == "$prefix"/* ]] || fail "installed vgrade loaded the OpenEXR module from '$loaded_exr'"
+# A PLY file: the PLY module (io/ply_module.hpp), from the prefix.
+[[ -n "$(find "$prefix" -name libvgrade_ply.so)" ]] || fail "not installed: libvgrade_ply.so"
+printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' \
+  > "$work/tri.ply"
+rm -f "$work"/ld.*
+LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" info "$work/tri.ply" > /dev/null
+loaded_ply=$(sed -n 's/.*file=\([^ ]*libvgrade_ply\.so\) .*/\1/p' "$work"/ld.* | head -n1)
+[[ "$loaded_ply" == "$prefix"/* ]] || fail "installed vgrade loaded the PLY module from '$loaded_ply'"
 for key in layers segments_planned segments_graded; do
   expected=$(json_value "$key" "$work/run/report.json")
   [[ -n "$expected" && "$(value "$key")" == "$expected" ]] ||

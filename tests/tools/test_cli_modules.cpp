@@ -5,7 +5,8 @@
 // (io/project_3mf_module.hpp) with lib3MF, libzip and libcrypto for a 3MF file and not for
 // any of those; the CGAL module (repair/repair_module.hpp) with GMP and MPFR for a repair or a
 // self-intersection search (`vgrade info`) and not for a slice or a run; the OpenEXR module
-// (io/exr_module.hpp) with OpenEXR for an EXR file (`fields slice`) only. A module missing from the libraries' folder is an internal error naming the
+// (io/exr_module.hpp) with OpenEXR for an EXR file (`fields slice`) only; the PLY module
+// (io/ply_module.hpp) with OpenMesh for a PLY file only. A module missing from the libraries' folder is an internal error naming the
 // paths tried. Volume fields through the CLI: tests/tools/test_cli_fields.cpp.
 #include <catch2/catch.hpp>
 
@@ -80,6 +81,17 @@ fs::path wall_job(const fs::path& dir, const nlohmann::json& channels, bool with
   return file;
 }
 
+// A tetrahedron as an ASCII PLY file.
+fs::path tetrahedron_ply(const fs::path& dir) {
+  const fs::path file = dir / "tetra.ply";
+  std::ofstream(file) << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+                         "property float y\nproperty float z\nelement face 4\n"
+                         "property list uchar int vertex_indices\nend_header\n"
+                         "0 0 0\n10 0 0\n0 10 0\n0 0 10\n"
+                         "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  return file;
+}
+
 // The wall with an expression of the position only (no grid).
 fs::path expression_job(const fs::path& dir) {
   return wall_job(dir, nlohmann::json::parse(R"({"esp": {"unit": "ratio", "nominal": 1.0,
@@ -100,7 +112,7 @@ TEST_CASE("jobs without grids do not load the OpenVDB module", "[tools][cli][fie
   CHECK(version.has("libvgrade_fields"));  // linked, so the check above can see libraries
   for (const char* lib :
        {"libvgrade_3mf", "lib3MF", "libzip", "libcrypto", "libvgrade_cgal", "libgmp", "libmpfr",
-        "libvgrade_exr", "libOpenEXR", "libIex", "libImath"}) {
+        "libvgrade_exr", "libOpenEXR", "libIex", "libImath", "libvgrade_ply", "libOpenMesh"}) {
     INFO(lib);
     CHECK_FALSE(version.has(lib));
   }
@@ -121,6 +133,7 @@ TEST_CASE("jobs without grids do not load the OpenVDB module", "[tools][cli][fie
   CHECK_FALSE(slice.has("libgmp"));
   CHECK_FALSE(slice.has("libvgrade_exr"));
   CHECK_FALSE(slice.has("libOpenEXR"));
+  CHECK_FALSE(slice.has("libOpenMesh"));
 
   // The leaf's region without a blend: exact sections, no grid.
   const LoaderRun emboss =
@@ -205,11 +218,12 @@ TEST_CASE("a missing module is an internal error naming the paths tried",
                              Catch::Contains((libs / "libvgrade_vdb.so").string() + ": not found"));
   CHECK_FALSE(fs::exists(dir / "out"));
 
-  // The 3MF module likewise.
+  // The 3MF module likewise. (The copies of libvgrade_io and libvgrade_repair need no library
+  // not already loaded, so LD_DEBUG does not name their paths; the messages do: each module was
+  // looked for beside its library.)
   const LoaderRun info =
       run_watched("info " + test::quoted(test::source_path("examples/3mf-project/project.3mf")),
                   dir, "LD_LIBRARY_PATH=" + test::quoted(libs));
-  CHECK(info.loaded.find(libs.string() + "/libvgrade_io") != std::string::npos);
   CHECK(info.exit_code == 3);
   CHECK_THAT(info.output, Catch::Contains("3MF module libvgrade_3mf.so") &&
                               Catch::Contains((libs / "libvgrade_3mf.so").string() + ": not found"));
@@ -219,8 +233,6 @@ TEST_CASE("a missing module is an internal error naming the paths tried",
       "repair " + test::quoted(test::source_path("examples/emboss-wall/oak_leaf.stl")) + " -o " +
           test::quoted(dir / "leaf.stl"),
       dir, "LD_LIBRARY_PATH=" + test::quoted(libs));
-  // (The copy of libvgrade_repair needs nothing not already loaded, so LD_DEBUG does not name
-  // its path; the message does: the module was looked for beside it.)
   CHECK(repair.exit_code == 3);
   CHECK_THAT(repair.output,
              Catch::Contains("CGAL module libvgrade_cgal.so") &&
@@ -239,6 +251,25 @@ TEST_CASE("a missing module is an internal error naming the paths tried",
              Catch::Contains("OpenEXR module libvgrade_exr.so") &&
                  Catch::Contains((libs / "libvgrade_exr.so").string() + ": not found"));
   CHECK_FALSE(fs::exists(dir / "slice.exr"));
+
+  // And the PLY module: a PLY file cannot be read without it.
+  const LoaderRun ply = run_watched("info " + test::quoted(tetrahedron_ply(dir)), dir,
+                                    "LD_LIBRARY_PATH=" + test::quoted(libs));
+  CHECK(ply.exit_code == 3);
+  CHECK_THAT(ply.output, Catch::Contains("PLY module libvgrade_ply.so") &&
+                             Catch::Contains((libs / "libvgrade_ply.so").string() + ": not found"));
+}
+
+TEST_CASE("reading a PLY file loads the PLY module beside libvgrade_io", "[tools][cli][io]") {
+  const auto dir = test::scratch_dir("cli-ply-module");
+  const LoaderRun info = run_watched("info --json " + test::quoted(tetrahedron_ply(dir)), dir);
+  REQUIRE(info.exit_code == 0);
+  const std::string json = info.output.substr(info.output.find('{'));
+  CHECK(nlohmann::json::parse(json)["triangles"] == 4);
+  CHECK(info.has("libOpenMeshCore"));
+  const std::string io_dir =
+      fs::path(VGRADE_BINARY).parent_path().parent_path().string() + "/io/libvgrade_ply";
+  CHECK(info.loaded.find(io_dir) != std::string::npos);
 }
 
 TEST_CASE("writing an EXR file loads the OpenEXR module beside libvgrade_io", "[tools][cli][io]") {
