@@ -52,7 +52,7 @@ struct RegionSettings {
   double min_area_mm2 = 0.005;         ///< smaller islands, thin regions and skins are dropped
   /// Outline vertices closer than this to the simplified outline are removed before planning
   /// (Douglas-Peucker); 0 keeps every slice vertex. Dense slices offset several times faster.
-  double simplify_tolerance_mm = 0.005;
+  double simplify_tolerance_mm = 0.01;
 
   /// Throws InputError(source, "<field>", ...) for the first bad value.
   void validate(const std::string& source = "region settings") const {

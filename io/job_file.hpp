@@ -130,7 +130,7 @@ struct ProcessSettings {
   std::optional<double> min_feature_width_mm;  ///< unset = min(0.15, 0.3 × bead_width_mm)
   double min_path_length_mm = 0.1;             ///< shorter deposition paths are dropped
   double min_area_mm2 = 0.005;                 ///< smaller islands and skins are dropped
-  double simplify_tolerance_mm = 0.005;        ///< outline simplification before planning
+  double simplify_tolerance_mm = 0.01;         ///< outline simplification before planning
   Vec3 slicing_direction{0, 0, 1};  ///< job frame, unit vector
   double min_segment_mm = 0.2;      ///< shortest graded sub-segment, (0, 1000]
   double lead_mm = 0.0;             ///< set-point changes issued this early, ≥ 0
