@@ -270,8 +270,9 @@ TEST_CASE("Benchy's page opens, shows the leaf on the hull in ESP 1.5 and report
   REQUIRE(r.exit_code == 0);
   const fs::path page = dir / "view.html";
   const auto v = vgrade::test::decode_view_html(read_bytes(page));
-  // The whole build: 136 633 segments since covers read simplified sections (140 000+ before).
-  REQUIRE(v.segment_count() > 130000);
+  // The whole build: 112 012 segments with outlines simplified to 0.01 mm (136 633 at 0.005 mm,
+  // 140 000+ before the covers read simplified sections).
+  REQUIRE(v.segment_count() > 105000);
   CHECK(fs::file_size(page) < 3'000'000);
   Chromium browser(kWidth, kHeight);
   const auto info = open_view_page(browser, page_url(page, "camera=front&meshes=0&panel=0"));
