@@ -38,31 +38,16 @@ endforeach()
 set_target_properties(vgrade PROPERTIES INSTALL_RPATH "$ORIGIN/${_vgrade_bin_to_lib}")
 
 install(TARGETS vgrade RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT Runtime)
-# The OpenVDB module, beside libvgrade_fields, which looks for it there (fields/vdb_module.hpp).
-if(TARGET vgrade_vdb)
-  set_target_properties(vgrade_vdb PROPERTIES INSTALL_RPATH "$ORIGIN")
-  install(TARGETS vgrade_vdb LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
-endif()
-# The 3MF module, beside libvgrade_io, which looks for it there (io/project_3mf_module.hpp).
-if(TARGET vgrade_3mf)
-  set_target_properties(vgrade_3mf PROPERTIES INSTALL_RPATH "$ORIGIN")
-  install(TARGETS vgrade_3mf LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
-endif()
-# The OpenEXR module, beside libvgrade_io, which looks for it there (io/exr_module.hpp).
-if(TARGET vgrade_exr)
-  set_target_properties(vgrade_exr PROPERTIES INSTALL_RPATH "$ORIGIN")
-  install(TARGETS vgrade_exr LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
-endif()
-# The PLY module, beside libvgrade_io, which looks for it there (io/ply_module.hpp).
-if(TARGET vgrade_ply)
-  set_target_properties(vgrade_ply PROPERTIES INSTALL_RPATH "$ORIGIN")
-  install(TARGETS vgrade_ply LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
-endif()
-# The CGAL module, beside libvgrade_repair, which looks for it there (repair/repair_module.hpp).
-if(TARGET vgrade_cgal)
-  set_target_properties(vgrade_cgal PROPERTIES INSTALL_RPATH "$ORIGIN")
-  install(TARGETS vgrade_cgal LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
-endif()
+# The modules (cmake/VgradeOptions.cmake vgrade_add_module), beside the libraries that load
+# them, which look for them there: the OpenVDB module (fields/vdb_module.hpp), the 3MF, OpenEXR
+# and PLY modules (io/project_3mf_module.hpp, io/exr_module.hpp, io/ply_module.hpp) and the CGAL
+# module (repair/repair_module.hpp). A static build has none.
+foreach(module vgrade_vdb vgrade_3mf vgrade_exr vgrade_ply vgrade_cgal)
+  if(TARGET ${module})
+    set_target_properties(${module} PROPERTIES INSTALL_RPATH "$ORIGIN")
+    install(TARGETS ${module} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime)
+  endif()
+endforeach()
 install(TARGETS ${_vgrade_library_targets} EXPORT vgradeTargets
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT Runtime
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT Runtime

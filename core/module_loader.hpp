@@ -26,6 +26,16 @@ struct ModuleSpec {
   const void* anchor = nullptr; ///< an address in the loading library
 };
 
+/// The ModuleSpec of the module `vgrade_add_module(... PREFIX P ...)` (cmake/VgradeOptions.cmake)
+/// built for the calling library, which that defines P_MODULE_FILE, P_INSTALL_LIBDIR and
+/// VGRADE_VERSION for: VGRADE_MODULE_SPEC(VGRADE_EXR, "OpenEXR module", "vgrade_exr_module",
+/// "reading and writing EXR files needs", &exr_module_loaded).
+#define VGRADE_MODULE_SPEC(P, title, entry, purpose, anchor)                             \
+  ::vgrade::ModuleSpec {                                                                 \
+    title, P##_MODULE_FILE, P##_INSTALL_LIBDIR, entry, VGRADE_VERSION, purpose,          \
+        reinterpret_cast<const void*>(anchor)                                            \
+  }
+
 /// The entry point's result. Throws InternalError naming every path tried and why it failed.
 /// Not thread-safe: callers load once under their own lock.
 const void* load_vgrade_module(const ModuleSpec& spec);

@@ -20,20 +20,10 @@ const VdbModule* load_module() { return vgrade_vdb_module(); }
 
 #else
 
-#ifndef VGRADE_VDB_MODULE_FILE
-#error "VGRADE_VDB_MODULE_FILE and VGRADE_VDB_INSTALL_LIBDIR: see fields/CMakeLists.txt"
-#endif
-
 const VdbModule* load_module() {
-  ModuleSpec spec;
-  spec.title = "OpenVDB module";
-  spec.file = VGRADE_VDB_MODULE_FILE;
-  spec.install_libdir = VGRADE_VDB_INSTALL_LIBDIR;
-  spec.entry = "vgrade_vdb_module";
-  spec.version = VGRADE_VERSION;
-  spec.purpose = "distance grids and volume fields need";
-  spec.anchor = reinterpret_cast<const void*>(&vdb_module_loaded);
-  return static_cast<const VdbModule*>(load_vgrade_module(spec));
+  return static_cast<const VdbModule*>(load_vgrade_module(
+      VGRADE_MODULE_SPEC(VGRADE_VDB, "OpenVDB module", "vgrade_vdb_module",
+                         "distance grids and volume fields need", &vdb_module_loaded)));
 }
 
 #endif

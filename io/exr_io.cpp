@@ -19,20 +19,10 @@ const ExrModule* load_module() { return vgrade_exr_module(); }
 
 #else
 
-#ifndef VGRADE_EXR_MODULE_FILE
-#error "VGRADE_EXR_MODULE_FILE and VGRADE_EXR_INSTALL_LIBDIR: see io/CMakeLists.txt"
-#endif
-
 const ExrModule* load_module() {
-  ModuleSpec spec;
-  spec.title = "OpenEXR module";
-  spec.file = VGRADE_EXR_MODULE_FILE;
-  spec.install_libdir = VGRADE_EXR_INSTALL_LIBDIR;
-  spec.entry = "vgrade_exr_module";
-  spec.version = VGRADE_VERSION;
-  spec.purpose = "reading and writing EXR files needs";
-  spec.anchor = reinterpret_cast<const void*>(&exr_module_loaded);
-  return static_cast<const ExrModule*>(load_vgrade_module(spec));
+  return static_cast<const ExrModule*>(load_vgrade_module(
+      VGRADE_MODULE_SPEC(VGRADE_EXR, "OpenEXR module", "vgrade_exr_module",
+                         "reading and writing EXR files needs", &exr_module_loaded)));
 }
 
 #endif

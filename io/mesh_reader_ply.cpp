@@ -22,20 +22,10 @@ const PlyModule* load_module() { return vgrade_ply_module(); }
 
 #else
 
-#ifndef VGRADE_PLY_MODULE_FILE
-#error "VGRADE_PLY_MODULE_FILE and VGRADE_PLY_INSTALL_LIBDIR: see io/CMakeLists.txt"
-#endif
-
 const PlyModule* load_module() {
-  ModuleSpec spec;
-  spec.title = "PLY module";
-  spec.file = VGRADE_PLY_MODULE_FILE;
-  spec.install_libdir = VGRADE_PLY_INSTALL_LIBDIR;
-  spec.entry = "vgrade_ply_module";
-  spec.version = VGRADE_VERSION;
-  spec.purpose = "reading PLY files needs";
-  spec.anchor = reinterpret_cast<const void*>(&ply_module_loaded);
-  return static_cast<const PlyModule*>(load_vgrade_module(spec));
+  return static_cast<const PlyModule*>(load_vgrade_module(
+      VGRADE_MODULE_SPEC(VGRADE_PLY, "PLY module", "vgrade_ply_module",
+                         "reading PLY files needs", &ply_module_loaded)));
 }
 
 #endif

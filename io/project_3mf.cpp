@@ -19,20 +19,10 @@ const Project3mfModule* load_module() { return vgrade_3mf_module(); }
 
 #else
 
-#ifndef VGRADE_3MF_MODULE_FILE
-#error "VGRADE_3MF_MODULE_FILE and VGRADE_3MF_INSTALL_LIBDIR: see io/CMakeLists.txt"
-#endif
-
 const Project3mfModule* load_module() {
-  ModuleSpec spec;
-  spec.title = "3MF module";
-  spec.file = VGRADE_3MF_MODULE_FILE;
-  spec.install_libdir = VGRADE_3MF_INSTALL_LIBDIR;
-  spec.entry = "vgrade_3mf_module";
-  spec.version = VGRADE_VERSION;
-  spec.purpose = "reading 3MF files needs";
-  spec.anchor = reinterpret_cast<const void*>(&project_3mf_module_loaded);
-  return static_cast<const Project3mfModule*>(load_vgrade_module(spec));
+  return static_cast<const Project3mfModule*>(load_vgrade_module(
+      VGRADE_MODULE_SPEC(VGRADE_3MF, "3MF module", "vgrade_3mf_module",
+                         "reading 3MF files needs", &project_3mf_module_loaded)));
 }
 
 #endif

@@ -24,20 +24,11 @@ const RepairModule* load_module() { return vgrade_cgal_module(); }
 
 #else
 
-#ifndef VGRADE_CGAL_MODULE_FILE
-#error "VGRADE_CGAL_MODULE_FILE and VGRADE_CGAL_INSTALL_LIBDIR: see repair/CMakeLists.txt"
-#endif
-
 const RepairModule* load_module() {
-  ModuleSpec spec;
-  spec.title = "CGAL module";
-  spec.file = VGRADE_CGAL_MODULE_FILE;
-  spec.install_libdir = VGRADE_CGAL_INSTALL_LIBDIR;
-  spec.entry = "vgrade_cgal_module";
-  spec.version = VGRADE_VERSION;
-  spec.purpose = "mesh repair and the self-intersection search need";
-  spec.anchor = reinterpret_cast<const void*>(&repair_module_loaded);
-  return static_cast<const RepairModule*>(load_vgrade_module(spec));
+  return static_cast<const RepairModule*>(load_vgrade_module(
+      VGRADE_MODULE_SPEC(VGRADE_CGAL, "CGAL module", "vgrade_cgal_module",
+                         "mesh repair and the self-intersection search need",
+                         &repair_module_loaded)));
 }
 
 #endif
