@@ -19,26 +19,29 @@ function(vgrade_fuzzer name)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
 endfunction()
 
-# The mesh reader (io/mesh_reader.cpp and its per-format mesh_reader_*.cpp, with the PLY
-# module's OpenMesh reader, io/ply/, linked in as a static build does) is compiled once for the
-# four mesh targets.
+# The mesh reader (io/mesh_reader.cpp and its per-format mesh_reader_*.cpp, with the PLY and
+# 3MF modules' readers, io/ply/ and io/m3mf/, linked in as a static build does) is compiled once
+# for the four mesh targets.
 file(GLOB VGRADE_FUZZ_MESH_READER_SOURCES CONFIGURE_DEPENDS
-     ${PROJECT_SOURCE_DIR}/io/mesh_reader*.cpp ${PROJECT_SOURCE_DIR}/io/ply/*.cpp)
+     ${PROJECT_SOURCE_DIR}/io/mesh_reader*.cpp ${PROJECT_SOURCE_DIR}/io/ply/*.cpp
+     ${PROJECT_SOURCE_DIR}/io/m3mf/*.cpp)
+set(VGRADE_FUZZ_MESH_LIBS OpenMeshCore PkgConfig::LIB3MF PkgConfig::LIBZIP PkgConfig::EXPAT)
 add_library(vgrade_fuzz_mesh_reader OBJECT ${VGRADE_FUZZ_MESH_READER_SOURCES}
+            ${PROJECT_SOURCE_DIR}/io/project_3mf.cpp
             ${PROJECT_SOURCE_DIR}/core/atomic_file.cpp ${PROJECT_SOURCE_DIR}/core/mesh.cpp)
-target_link_libraries(vgrade_fuzz_mesh_reader PRIVATE vgrade::core OpenMeshCore)
-target_compile_definitions(vgrade_fuzz_mesh_reader PRIVATE VGRADE_PLY_LINKED
+target_link_libraries(vgrade_fuzz_mesh_reader PRIVATE vgrade::core ${VGRADE_FUZZ_MESH_LIBS})
+target_compile_definitions(vgrade_fuzz_mesh_reader PRIVATE VGRADE_PLY_LINKED VGRADE_3MF_LINKED
                            VGRADE_VERSION="${PROJECT_VERSION}")
 target_compile_features(vgrade_fuzz_mesh_reader PRIVATE cxx_std_20)
 target_compile_options(vgrade_fuzz_mesh_reader PRIVATE -fsanitize=fuzzer-no-link,address,undefined
                        -fno-omit-frame-pointer -g)
 foreach(ext stl obj ply off)
   vgrade_fuzzer(fuzz_mesh_${ext} SOURCES fuzz_mesh.cpp $<TARGET_OBJECTS:vgrade_fuzz_mesh_reader>
-                LIBS OpenMeshCore DEFS VGRADE_FUZZ_MESH_EXT=".${ext}")
+                LIBS ${VGRADE_FUZZ_MESH_LIBS} DEFS VGRADE_FUZZ_MESH_EXT=".${ext}")
 endforeach()
 # The PLY header on its own: the target completes each header with a small body.
 vgrade_fuzzer(fuzz_ply_header SOURCES fuzz_ply_header.cpp
-              $<TARGET_OBJECTS:vgrade_fuzz_mesh_reader> LIBS OpenMeshCore)
+              $<TARGET_OBJECTS:vgrade_fuzz_mesh_reader> LIBS ${VGRADE_FUZZ_MESH_LIBS})
 
 # The job reader is io/job_file.cpp and its phases, io/job_file_*.cpp, the settings table and
 # its reader (io/settings_*.cpp), the JSON limits and the channel value checks
