@@ -64,8 +64,8 @@ std::string quoted(const std::filesystem::path& p) {
   return out;
 }
 
-CommandResult run_vgrade(const std::string& args) {
-  const std::string cmd = std::string("'") + VGRADE_BINARY + "' " + args + " 2>&1";
+CommandResult run_shell(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   CommandResult result;
   FILE* pipe = ::popen(cmd.c_str(), "r");
   if (!pipe) throw std::runtime_error("popen failed: " + cmd);
@@ -75,6 +75,10 @@ CommandResult run_vgrade(const std::string& args) {
   const int status = ::pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
+}
+
+CommandResult run_vgrade(const std::string& args) {
+  return run_shell(std::string("'") + VGRADE_BINARY + "' " + args);
 }
 
 int start_vgrade(const std::vector<std::string>& args) {

@@ -30,6 +30,8 @@ struct CommandResult {
 };
 /// `p` single-quoted for a POSIX shell (embedded quotes escaped), for run_vgrade arguments.
 std::string quoted(const std::filesystem::path& p);
+/// Runs `command` through /bin/sh; its stdout and stderr together.
+CommandResult run_shell(const std::string& command);
 /// Runs the built vgrade executable with `args` (a shell-quoted string).
 CommandResult run_vgrade(const std::string& args);
 /// Starts the vgrade executable with `args` (argv, no shell), its output discarded, and

@@ -7,7 +7,6 @@
 #include <sys/stat.h>
 
 #include <chrono>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -26,19 +25,6 @@ using nlohmann::json;
 
 namespace {
 
-/// Runs a shell command; stdout and stderr together.
-test::CommandResult shell(const std::string& cmd) {
-  test::CommandResult r;
-  FILE* pipe = ::popen((cmd + " 2>&1").c_str(), "r");
-  REQUIRE(pipe);
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
 /// Removes a folder at the end of a scope (declared before the Cluster that lives in it, so the
 /// daemons are stopped first).
 struct RemovedAtEnd {
@@ -55,19 +41,19 @@ struct Cluster {
   std::string env;  ///< "SLURM_CONF=... " prefix for commands
 
   explicit Cluster(const fs::path& d) : dir(d) {
-    const auto r = shell("bash " + test::quoted(test::source_path("scripts/slurm-local.sh")) +
+    const auto r = test::run_shell("bash " + test::quoted(test::source_path("scripts/slurm-local.sh")) +
                          " start " + test::quoted(dir));
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
     env = "SLURM_CONF=" + test::quoted(dir / "slurm.conf") + " ";
   }
   ~Cluster() {
-    shell("bash " + test::quoted(test::source_path("scripts/slurm-local.sh")) + " stop " +
+    test::run_shell("bash " + test::quoted(test::source_path("scripts/slurm-local.sh")) + " stop " +
           test::quoted(dir));
   }
   /// sbatch --parsable: the job id.
   std::string submit(const std::string& args) {
-    const auto r = shell(env + "sbatch --parsable " + args);
+    const auto r = test::run_shell(env + "sbatch --parsable " + args);
     INFO("sbatch " << args << "\n" << r.output);
     REQUIRE(r.exit_code == 0);
     std::string id = r.output.substr(0, r.output.find_first_of(";\n"));
@@ -76,7 +62,7 @@ struct Cluster {
   }
   /// squeue's states of job `id` (with its array tasks): "" when it has left the queue.
   std::string states(const std::string& id) {
-    return shell(env + "squeue -h -j " + id + " -o '%i %T'").output;
+    return test::run_shell(env + "squeue -h -j " + id + " -o '%i %T'").output;
   }
   void wait_gone(const std::string& id, double timeout_s) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
@@ -240,7 +226,7 @@ TEST_CASE("a task cancelled mid-run is completed by resubmitting the array, with
             e.path().filename().string().find(".tmp-") == std::string::npos)
           ++done;
     if (done >= 2 && cluster.states(array).find(array + "_1 RUNNING") != std::string::npos) {
-      REQUIRE(shell(cluster.env + "scancel " + array + "_1").exit_code == 0);
+      REQUIRE(test::run_shell(cluster.env + "scancel " + array + "_1").exit_code == 0);
       cancelled = true;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));

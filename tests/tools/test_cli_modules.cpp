@@ -6,13 +6,11 @@
 // any of those; the CGAL module (repair/repair_module.hpp) with GMP and MPFR for a repair or a
 // self-intersection search (`vgrade info`) and not for a slice or a run; the OpenEXR module
 // (io/exr_module.hpp) with OpenEXR for an EXR file (`fields slice`) only; the PLY module
-// (io/ply_module.hpp) with OpenMesh for a PLY file only. A module missing from the libraries' folder is an internal error naming the
-// paths tried. Volume fields through the CLI: tests/tools/test_cli_fields.cpp.
+// (io/ply_module.hpp) with OpenMesh for a PLY file only. A module missing from the libraries'
+// folder is an internal error naming the paths tried. Volume fields through the CLI:
+// tests/tools/test_cli_fields.cpp.
 #include <catch2/catch.hpp>
 
-#include <sys/wait.h>
-
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -25,11 +23,14 @@ using namespace vgrade;
 
 namespace {
 
-struct LoaderRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
+// The build tree: the vgrade binary is in its tools/ folder.
+fs::path build_dir() { return fs::path(VGRADE_BINARY).parent_path().parent_path(); }
+
+struct LoaderRun : test::CommandResult {
   std::string loaded;  // LD_DEBUG=files lines naming shared objects loaded
   bool has(const std::string& lib) const { return loaded.find(lib) != std::string::npos; }
+  /// True when a library was loaded from `path` under the build tree ("io/libvgrade_exr").
+  bool from_build(const std::string& path) const { return has((build_dir() / path).string()); }
 };
 
 // Runs vgrade `args` (shell-quoted) with LD_DEBUG=files written to files under `dir`.
@@ -37,16 +38,9 @@ LoaderRun run_watched(const std::string& args, const fs::path& dir, const std::s
   const fs::path log = dir / "ld";
   for (const auto& e : fs::directory_iterator(dir))
     if (e.path().filename().string().rfind("ld.", 0) == 0) fs::remove(e.path());
-  const std::string cmd = "LD_DEBUG=files LD_DEBUG_OUTPUT=" + test::quoted(log) + " " + env + " '" +
-                          VGRADE_BINARY + "' " + args + " 2>&1";
-  LoaderRun r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  REQUIRE(pipe);
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  LoaderRun r{test::run_shell("LD_DEBUG=files LD_DEBUG_OUTPUT=" + test::quoted(log) + " " + env +
+                              " '" + VGRADE_BINARY + "' " + args),
+              {}};
   for (const auto& e : fs::directory_iterator(dir))
     if (e.path().filename().string().rfind("ld.", 0) == 0) {
       const std::string text = test::read_bytes(e.path());
@@ -177,9 +171,7 @@ TEST_CASE("a job with a distance grid loads the OpenVDB module beside libvgrade_
   CHECK(ramp.has("libvgrade_vdb"));
   CHECK(ramp.has("libopenvdb"));
   // Found beside the library that loads it (the build tree's fields folder).
-  const std::string fields_dir =
-      fs::path(VGRADE_BINARY).parent_path().parent_path().string() + "/fields/libvgrade_vdb";
-  CHECK(ramp.loaded.find(fields_dir) != std::string::npos);
+  CHECK(ramp.from_build("fields/libvgrade_vdb"));
 }
 
 TEST_CASE("a missing module is an internal error naming the paths tried",
@@ -187,7 +179,7 @@ TEST_CASE("a missing module is an internal error naming the paths tried",
   // The vgrade libraries copied into a folder without the module, found there first through
   // LD_LIBRARY_PATH (the build tree's RUNPATH comes after it).
   const auto dir = test::scratch_dir("cli-vdb-module-missing");
-  const fs::path build = fs::path(VGRADE_BINARY).parent_path().parent_path();
+  const fs::path build = build_dir();
   const fs::path libs = dir / "libs";
   fs::create_directories(libs);
   // Only the libraries' own folders (build/core, build/io, ...): the install tests leave older
@@ -208,56 +200,46 @@ TEST_CASE("a missing module is an internal error naming the paths tried",
     if (soname.find(".so.") != std::string::npos && !fs::exists(libs / soname))
       fs::create_symlink(e.path().filename(), libs / soname);
   }
-  const LoaderRun run =
-      run_watched("run " + test::quoted(test::source_path("examples/graded-power/job.json")) +
-                      " -o " + test::quoted(dir / "out") + " --no-previews -q",
-                  dir, "LD_LIBRARY_PATH=" + test::quoted(libs));
+  // Runs vgrade `args` with the copies only: exit 3, the message naming `module` and the path
+  // it was looked for at beside them.
+  const auto without_module = [&](const std::string& args, const std::string& module,
+                                  const std::string& file) {
+    const LoaderRun r = run_watched(args, dir, "LD_LIBRARY_PATH=" + test::quoted(libs));
+    CHECK(r.exit_code == 3);
+    CHECK_THAT(r.output, Catch::Contains(module) &&
+                             Catch::Contains((libs / file).string() + ": not found"));
+    return r;
+  };
+  const LoaderRun run = without_module(
+      "run " + test::quoted(test::source_path("examples/graded-power/job.json")) + " -o " +
+          test::quoted(dir / "out") + " --no-previews -q",
+      "libvgrade_vdb.so", "libvgrade_vdb.so");
   CHECK(run.loaded.find(libs.string() + "/libvgrade_fields") != std::string::npos);
-  CHECK(run.exit_code == 3);
-  CHECK_THAT(run.output, Catch::Contains("libvgrade_vdb.so") &&
-                             Catch::Contains((libs / "libvgrade_vdb.so").string() + ": not found"));
   CHECK_FALSE(fs::exists(dir / "out"));
 
   // The 3MF module likewise. (The copies of libvgrade_io and libvgrade_repair need no library
   // not already loaded, so LD_DEBUG does not name their paths; the messages do: each module was
   // looked for beside its library.)
-  const LoaderRun info =
-      run_watched("info " + test::quoted(test::source_path("examples/3mf-project/project.3mf")),
-                  dir, "LD_LIBRARY_PATH=" + test::quoted(libs));
-  CHECK(info.exit_code == 3);
-  CHECK_THAT(info.output, Catch::Contains("3MF module libvgrade_3mf.so") &&
-                              Catch::Contains((libs / "libvgrade_3mf.so").string() + ": not found"));
+  without_module("info " + test::quoted(test::source_path("examples/3mf-project/project.3mf")),
+                 "3MF module libvgrade_3mf.so", "libvgrade_3mf.so");
 
   // And the CGAL module: `vgrade repair` writes nothing without it.
-  const LoaderRun repair = run_watched(
-      "repair " + test::quoted(test::source_path("examples/emboss-wall/oak_leaf.stl")) + " -o " +
-          test::quoted(dir / "leaf.stl"),
-      dir, "LD_LIBRARY_PATH=" + test::quoted(libs));
-  CHECK(repair.exit_code == 3);
-  CHECK_THAT(repair.output,
-             Catch::Contains("CGAL module libvgrade_cgal.so") &&
-                 Catch::Contains((libs / "libvgrade_cgal.so").string() + ": not found"));
+  without_module("repair " + test::quoted(test::source_path("examples/emboss-wall/oak_leaf.stl")) +
+                     " -o " + test::quoted(dir / "leaf.stl"),
+                 "CGAL module libvgrade_cgal.so", "libvgrade_cgal.so");
   CHECK_FALSE(fs::exists(dir / "leaf.stl"));
 
   // And the OpenEXR module: `fields slice` writes no EXR without it. (It also builds the part's
   // distance grid, so the OpenVDB module joins the copies first.)
   fs::copy_file(build / "fields" / "libvgrade_vdb.so", libs / "libvgrade_vdb.so");
-  const LoaderRun slice = run_watched(
-      "fields slice " + test::quoted(expression_job(dir)) + " --plane z=10 --resolution 1 -o " +
-          test::quoted(dir / "slice.exr"),
-      dir, "LD_LIBRARY_PATH=" + test::quoted(libs));
-  CHECK(slice.exit_code == 3);
-  CHECK_THAT(slice.output,
-             Catch::Contains("OpenEXR module libvgrade_exr.so") &&
-                 Catch::Contains((libs / "libvgrade_exr.so").string() + ": not found"));
+  without_module("fields slice " + test::quoted(expression_job(dir)) +
+                     " --plane z=10 --resolution 1 -o " + test::quoted(dir / "slice.exr"),
+                 "OpenEXR module libvgrade_exr.so", "libvgrade_exr.so");
   CHECK_FALSE(fs::exists(dir / "slice.exr"));
 
   // And the PLY module: a PLY file cannot be read without it.
-  const LoaderRun ply = run_watched("info " + test::quoted(tetrahedron_ply(dir)), dir,
-                                    "LD_LIBRARY_PATH=" + test::quoted(libs));
-  CHECK(ply.exit_code == 3);
-  CHECK_THAT(ply.output, Catch::Contains("PLY module libvgrade_ply.so") &&
-                             Catch::Contains((libs / "libvgrade_ply.so").string() + ": not found"));
+  without_module("info " + test::quoted(tetrahedron_ply(dir)), "PLY module libvgrade_ply.so",
+                 "libvgrade_ply.so");
 }
 
 TEST_CASE("reading a PLY file loads the PLY module beside libvgrade_io", "[tools][cli][io]") {
@@ -267,9 +249,7 @@ TEST_CASE("reading a PLY file loads the PLY module beside libvgrade_io", "[tools
   const std::string json = info.output.substr(info.output.find('{'));
   CHECK(nlohmann::json::parse(json)["triangles"] == 4);
   CHECK(info.has("libOpenMeshCore"));
-  const std::string io_dir =
-      fs::path(VGRADE_BINARY).parent_path().parent_path().string() + "/io/libvgrade_ply";
-  CHECK(info.loaded.find(io_dir) != std::string::npos);
+  CHECK(info.from_build("io/libvgrade_ply"));
 }
 
 TEST_CASE("writing an EXR file loads the OpenEXR module beside libvgrade_io", "[tools][cli][io]") {
@@ -281,26 +261,22 @@ TEST_CASE("writing an EXR file loads the OpenEXR module beside libvgrade_io", "[
   REQUIRE(slice.exit_code == 0);
   CHECK(fs::file_size(dir / "slice.exr") > 500);
   CHECK(slice.has("libOpenEXR"));
-  const std::string io_dir =
-      fs::path(VGRADE_BINARY).parent_path().parent_path().string() + "/io/libvgrade_exr";
-  CHECK(slice.loaded.find(io_dir) != std::string::npos);
+  CHECK(slice.from_build("io/libvgrade_exr"));
 }
 
 TEST_CASE("a repair and a self-intersection search load the CGAL module beside libvgrade_repair",
           "[tools][cli][repair]") {
   const auto dir = test::scratch_dir("cli-cgal-module");
   const std::string leaf = test::quoted(test::source_path("examples/emboss-wall/oak_leaf.stl"));
-  const std::string repair_dir =
-      fs::path(VGRADE_BINARY).parent_path().parent_path().string() + "/repair/libvgrade_cgal";
   const LoaderRun repair = run_watched("repair " + leaf + " -o " + test::quoted(dir / "leaf.stl"), dir);
   REQUIRE(repair.exit_code == 0);
   CHECK(fs::file_size(dir / "leaf.stl") > 1000);
-  CHECK(repair.loaded.find(repair_dir) != std::string::npos);
+  CHECK(repair.from_build("repair/libvgrade_cgal"));
   // `vgrade info` counts self-intersecting pairs, through the same module.
   const LoaderRun info = run_watched("info " + leaf, dir);
   REQUIRE(info.exit_code == 0);
   CHECK_THAT(info.output, Catch::Contains("self-intersections: 0 face pairs"));
-  CHECK(info.loaded.find(repair_dir) != std::string::npos);
+  CHECK(info.from_build("repair/libvgrade_cgal"));
 }
 
 TEST_CASE("reading a 3MF file loads the 3MF module beside libvgrade_io", "[tools][cli][io]") {
@@ -310,9 +286,7 @@ TEST_CASE("reading a 3MF file loads the 3MF module beside libvgrade_io", "[tools
   REQUIRE(info.exit_code == 0);
   CHECK_THAT(info.output, Catch::Contains("triangles"));
   CHECK(info.has("lib3MF"));
-  const std::string io_dir =
-      fs::path(VGRADE_BINARY).parent_path().parent_path().string() + "/io/libvgrade_3mf";
-  CHECK(info.loaded.find(io_dir) != std::string::npos);
+  CHECK(info.from_build("io/libvgrade_3mf"));
   // A plain mesh in the same command maps none of it.
   const LoaderRun stl = run_watched(
       "info " + test::quoted(test::source_path("examples/emboss-wall/oak_leaf.stl")), dir);
