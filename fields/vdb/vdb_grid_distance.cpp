@@ -55,15 +55,11 @@ double VdbReader::distance(Vec3 p) {
   // and at most the distance to a corner's nearest triangle, d(corner) + |q − corner|.
   const openvdb::Coord c0 = openvdb::Coord::floor(q);
   std::array<openvdb::Int32, 8> ids{};
-  std::size_t n = 0;
   const auto count = static_cast<openvdb::Int32>(im.triangles.size());
   for (int k = 0; k < 8; ++k) {
     const openvdb::Coord c = c0.offsetBy(k >> 2, (k >> 1) & 1, k & 1);
-    openvdb::Int32 id = 0;
+    openvdb::Int32& id = ids[static_cast<std::size_t>(k)];
     if (!st.nearest->probeValue(c, id) || id < 0 || id >= count) return phi;
-    if (std::find(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(n), id) ==
-        ids.begin() + static_cast<std::ptrdiff_t>(n))
-      ids[n++] = id;
   }
   // The best triangle so far (ties to the lower index), the barycentric coordinates of q's
   // nearest point on it, and the triangles measured already (a fan shares most of its
@@ -89,7 +85,7 @@ double VdbReader::distance(Vec3 p) {
     }
   };
   const auto on_corner = [](double w) { return w > 1e-9; };
-  for (std::size_t k = 0; k < n; ++k) consider(static_cast<std::uint32_t>(ids[k]));
+  for (const openvdb::Int32 id : ids) consider(static_cast<std::uint32_t>(id));  // once each
   if (!std::isfinite(best)) return phi;  // degenerate candidates only
   // While q's nearest point on the best triangle is on its boundary, walk to a nearer triangle
   // around that edge's two corners, or that corner's (the voxel centres' nearest triangles can
