@@ -36,6 +36,16 @@ struct ModuleSpec {
         reinterpret_cast<const void*>(anchor)                                            \
   }
 
+/// A module's two entry points (C linkage, looked up with dlsym): `entry_version()`, the vgrade
+/// version it was built with (VGRADE_VERSION), and `entry()`, its one `Impl`, which implements
+/// `Interface`. At namespace scope in the module, after `Impl`'s definition.
+#define VGRADE_MODULE_ENTRY_POINTS(entry, Interface, Impl)                               \
+  extern "C" const char* entry##_version() { return VGRADE_VERSION; }                    \
+  extern "C" const Interface* entry() {                                                  \
+    static const Impl module;                                                            \
+    return &module;                                                                      \
+  }
+
 /// The entry point's result. Throws InternalError naming every path tried and why it failed.
 /// Not thread-safe: callers load once under their own lock.
 const void* load_vgrade_module(const ModuleSpec& spec);

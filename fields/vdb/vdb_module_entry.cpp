@@ -8,6 +8,7 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "core/hash.hpp"
+#include "core/module_loader.hpp"
 #include "fields/vdb/vdb_grid.hpp"
 
 #ifndef VGRADE_VERSION
@@ -134,9 +135,5 @@ class Module final : public VdbModule {
 
 }  // namespace vgrade::fields::vdb
 
-extern "C" const char* vgrade_vdb_module_version() { return VGRADE_VERSION; }
-
-extern "C" const vgrade::fields::VdbModule* vgrade_vdb_module() {
-  static const vgrade::fields::vdb::Module module;
-  return &module;
-}
+VGRADE_MODULE_ENTRY_POINTS(vgrade_vdb_module, vgrade::fields::VdbModule,
+                           vgrade::fields::vdb::Module)

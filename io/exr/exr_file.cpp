@@ -24,6 +24,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "core/module_loader.hpp"
 
 #ifndef VGRADE_VERSION
 #error "VGRADE_VERSION must be defined (cmake/VgradeOptions.cmake vgrade_add_module)"
@@ -236,9 +237,4 @@ class Module final : public ExrModule {
 
 }  // namespace vgrade::io::exr
 
-extern "C" const char* vgrade_exr_module_version() { return VGRADE_VERSION; }
-
-extern "C" const vgrade::io::ExrModule* vgrade_exr_module() {
-  static const vgrade::io::exr::Module module;
-  return &module;
-}
+VGRADE_MODULE_ENTRY_POINTS(vgrade_exr_module, vgrade::io::ExrModule, vgrade::io::exr::Module)

@@ -19,6 +19,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "core/module_loader.hpp"
 
 #ifndef VGRADE_VERSION
 #error "VGRADE_VERSION must be defined (io/CMakeLists.txt)"
@@ -884,9 +885,5 @@ class Module final : public Project3mfModule {
 
 }  // namespace vgrade::io
 
-extern "C" const char* vgrade_3mf_module_version() { return VGRADE_VERSION; }
-
-extern "C" const vgrade::io::Project3mfModule* vgrade_3mf_module() {
-  static const vgrade::io::m3mf::Module module;
-  return &module;
-}
+VGRADE_MODULE_ENTRY_POINTS(vgrade_3mf_module, vgrade::io::Project3mfModule,
+                           vgrade::io::m3mf::Module)

@@ -6,6 +6,7 @@
 
 #include <mutex>
 
+#include "core/module_loader.hpp"
 #include "io/ply_module.hpp"
 
 #ifndef VGRADE_VERSION
@@ -143,9 +144,4 @@ class Module final : public PlyModule {
 
 }  // namespace vgrade::io::ply
 
-extern "C" const char* vgrade_ply_module_version() { return VGRADE_VERSION; }
-
-extern "C" const vgrade::io::PlyModule* vgrade_ply_module() {
-  static const vgrade::io::ply::Module module;
-  return &module;
-}
+VGRADE_MODULE_ENTRY_POINTS(vgrade_ply_module, vgrade::io::PlyModule, vgrade::io::ply::Module)

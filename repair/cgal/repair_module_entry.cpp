@@ -1,6 +1,7 @@
 // The CGAL module's entry points (repair/repair_module.hpp).
 #include "repair/repair_module.hpp"
 
+#include "core/module_loader.hpp"
 #include "repair/cgal/cgal_setup.hpp"
 
 #ifndef VGRADE_VERSION
@@ -26,9 +27,5 @@ class Module final : public RepairModule {
 
 }  // namespace vgrade::repair::cgal
 
-extern "C" const char* vgrade_cgal_module_version() { return VGRADE_VERSION; }
-
-extern "C" const vgrade::repair::RepairModule* vgrade_cgal_module() {
-  static const vgrade::repair::cgal::Module module;
-  return &module;
-}
+VGRADE_MODULE_ENTRY_POINTS(vgrade_cgal_module, vgrade::repair::RepairModule,
+                           vgrade::repair::cgal::Module)
