@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "io/gcode_writer.hpp"
 #include "io/job_file.hpp"
@@ -26,12 +28,15 @@ vgrade::io::Job load(const std::string& example) {
   return vgrade::io::load_job(source_dir() / "examples" / example / "job.json");
 }
 
+/// The same job with only its build part.
+vgrade::io::Job build_part_only(vgrade::io::Job job) {
+  std::erase_if(job.parts, [](const vgrade::io::Part& p) { return p.role != vgrade::io::PartRole::Build; });
+  return job;
+}
+
 /// The same job with its child parts removed and no fields: the plain slicing baseline.
 vgrade::io::Job without_grading(vgrade::io::Job job) {
-  std::vector<vgrade::io::Part> kept;
-  for (auto& p : job.parts)
-    if (p.role == vgrade::io::PartRole::Build) kept.push_back(p);
-  job.parts = kept;
+  job = build_part_only(std::move(job));
   for (auto& c : job.channels) c.fields.clear();
   return job;
 }
@@ -69,11 +74,7 @@ vgrade::io::Job benchy_leaf_and_coarse_ramp() {
 /// on 99.99 % of the path (report.json's accounting; at 0.2 mm the merges put 1.9 % outside).
 /// Its baseline is benchy_plain_fine, the same job without the ramp.
 vgrade::io::Job benchy_hull_ramp() {
-  vgrade::io::Job job = benchy_leaf_and_coarse_ramp();
-  std::vector<vgrade::io::Part> kept;
-  for (auto& p : job.parts)
-    if (p.role == vgrade::io::PartRole::Build) kept.push_back(p);
-  job.parts = kept;
+  vgrade::io::Job job = build_part_only(benchy_leaf_and_coarse_ramp());
   job.channels.erase(job.channels.begin());  // the leaf's esp channel
   job.output.gcode.dialect = vgrade::io::GcodeDialect::LaserPower;
   job.process.min_segment_mm = 0.05;
