@@ -77,46 +77,37 @@ awk -v a="$(value volume_mm3)" -v b="$(json_value volume_mm3 "$work/info.json")"
     'BEGIN { d = a - b; if (d < 0) d = -d; exit !(b > 0 && d <= 1e-6 * b) }' ||
   fail "volume: consumer $(value volume_mm3), vgrade info $(json_value volume_mm3 "$work/info.json")"
 
-# The job ramps a field over a distance grid: the installed vgrade_fields loads the OpenVDB
-# module (fields/vdb_module.hpp) from beside itself in the prefix.
-[[ -n "$(find "$prefix" -name libvgrade_vdb.so)" ]] || fail "not installed: libvgrade_vdb.so"
-LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" run "$job" -o "$work/run" --no-previews -q
-loaded_vdb=$(sed -n 's/.*file=\([^ ]*libvgrade_vdb\.so\) .*/\1/p' "$work"/ld.* | head -n1)
-[[ "$loaded_vdb" == "$prefix"/* ]] || fail "installed vgrade loaded the OpenVDB module from '$loaded_vdb'"
+# The modules: each installed one is loaded from beside its library in the prefix by the
+# command that needs it. watched runs the installed vgrade with its loader's files logged;
+# module_from_prefix NAME TITLE checks where the last watched run loaded libvgrade_NAME.so from.
+watched() { rm -f "$work"/ld.*; LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" "$@"; }
+module_from_prefix() {
+  [[ -n "$(find "$prefix" -name "libvgrade_$1.so")" ]] || fail "not installed: libvgrade_$1.so"
+  local loaded
+  loaded=$(sed -n "s/.*file=\([^ ]*libvgrade_$1\.so\) .*/\1/p" "$work"/ld.* | head -n1)
+  [[ "$loaded" == "$prefix"/* ]] || fail "installed vgrade loaded the $2 module from '$loaded'"
+}
+# The job ramps a field over a distance grid: the OpenVDB module (fields/vdb_module.hpp); the
+# run maps neither the CGAL module nor GMP.
+watched run "$job" -o "$work/run" --no-previews -q
+module_from_prefix vdb OpenVDB
 ! grep -q 'file=[^ ]*\(libvgrade_cgal\|libgmp\)' "$work"/ld.* || fail "vgrade run mapped the CGAL module"
-# A 3MF file: the installed vgrade_io loads the 3MF module (io/project_3mf_module.hpp) from
-# beside itself in the prefix; a plain mesh maps neither it nor lib3MF.
-[[ -n "$(find "$prefix" -name libvgrade_3mf.so)" ]] || fail "not installed: libvgrade_3mf.so"
-rm -f "$work"/ld.*
-LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" info "$source/examples/3mf-project/project.3mf" \
-  > "$work/info3mf.txt"
-loaded_3mf=$(sed -n 's/.*file=\([^ ]*libvgrade_3mf\.so\) .*/\1/p' "$work"/ld.* | head -n1)
-[[ "$loaded_3mf" == "$prefix"/* ]] || fail "installed vgrade loaded the 3MF module from '$loaded_3mf'"
-rm -f "$work"/ld.*
-LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" info "$mesh" > /dev/null
+# A 3MF file: the 3MF module (io/project_3mf_module.hpp); a plain mesh maps neither it nor lib3MF.
+watched info "$source/examples/3mf-project/project.3mf" > "$work/info3mf.txt"
+module_from_prefix 3mf 3MF
+watched info "$mesh" > /dev/null
 ! grep -q 'file=[^ ]*lib3MF' "$work"/ld.* || fail "vgrade info on $mesh mapped lib3MF"
-# A repair: the installed vgrade_repair loads the CGAL module (repair/repair_module.hpp) from
-# beside itself in the prefix (the job's run above mapped neither it nor GMP).
-[[ -n "$(find "$prefix" -name libvgrade_cgal.so)" ]] || fail "not installed: libvgrade_cgal.so"
-rm -f "$work"/ld.*
-LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" repair "$mesh" -o "$work/repaired.stl" -q
-loaded_cgal=$(sed -n 's/.*file=\([^ ]*libvgrade_cgal\.so\) .*/\1/p' "$work"/ld.* | head -n1)
-[[ "$loaded_cgal" == "$prefix"/* ]] || fail "installed vgrade loaded the CGAL module from '$loaded_cgal'"
-# An EXR slice of the job's fields: the OpenEXR module (io/exr_module.hpp), from the prefix.
-[[ -n "$(find "$prefix" -name libvgrade_exr.so)" ]] || fail "not installed: libvgrade_exr.so"
-rm -f "$work"/ld.*
-LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" fields slice "$job" --plane z=5 \
-  --resolution 1 -o "$work/slice.exr" > /dev/null
-loaded_exr=$(sed -n 's/.*file=\([^ ]*libvgrade_exr\.so\) .*/\1/p' "$work"/ld.* | head -n1)
-[[ "$loaded_exr" == "$prefix"/* ]] || fail "installed vgrade loaded the OpenEXR module from '$loaded_exr'"
-# A PLY file: the PLY module (io/ply_module.hpp), from the prefix.
-[[ -n "$(find "$prefix" -name libvgrade_ply.so)" ]] || fail "not installed: libvgrade_ply.so"
+# A repair: the CGAL module (repair/repair_module.hpp).
+watched repair "$mesh" -o "$work/repaired.stl" -q
+module_from_prefix cgal CGAL
+# An EXR slice of the job's fields: the OpenEXR module (io/exr_module.hpp).
+watched fields slice "$job" --plane z=5 --resolution 1 -o "$work/slice.exr" > /dev/null
+module_from_prefix exr OpenEXR
+# A PLY file: the PLY module (io/ply_module.hpp).
 printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' \
   > "$work/tri.ply"
-rm -f "$work"/ld.*
-LD_DEBUG=files LD_DEBUG_OUTPUT="$work/ld" "$vgrade" info "$work/tri.ply" > /dev/null
-loaded_ply=$(sed -n 's/.*file=\([^ ]*libvgrade_ply\.so\) .*/\1/p' "$work"/ld.* | head -n1)
-[[ "$loaded_ply" == "$prefix"/* ]] || fail "installed vgrade loaded the PLY module from '$loaded_ply'"
+watched info "$work/tri.ply" > /dev/null
+module_from_prefix ply PLY
 for key in layers segments_planned segments_graded; do
   expected=$(json_value "$key" "$work/run/report.json")
   [[ -n "$expected" && "$(value "$key")" == "$expected" ]] ||
